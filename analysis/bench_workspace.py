@@ -112,6 +112,7 @@ def main() -> None:
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
 
+    from sixplusthree.model.collision import geometry_data
     from sixplusthree.model.feasibility import FeasibilityChecker
     from sixplusthree.model.loading import load_robot
 
@@ -121,7 +122,7 @@ def main() -> None:
     q = random_configurations(robot, args.n)
     cm = ch.gmodel
     data = robot.create_data()
-    gdata = pin.GeometryData(cm)
+    gdata = geometry_data(cm)  # the checker's Coal requests (no cached GJK guess)
     margin = robot.params.limits.safety_distance
     for req in gdata.collisionRequests:
         req.security_margin = margin

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from sixplusthree.model.collision import TreeKinematics
+from sixplusthree.model.collision import TreeKinematics, geometry_data
 from sixplusthree.model.configuration import configuration_from_pose, reference_configuration
 from sixplusthree.model.feasibility import FeasibilityChecker
 from sixplusthree.workspace import march as M
@@ -59,14 +59,15 @@ def test_tree_kinematics_matches_pinocchio(robot):
 def test_fast_collision_route_equals_all_pairs_coal(robot_paper, robot_proto, model_name):
     """The numpy bounds + Coal-near-the-margin verdict equals all-pairs ``pin.computeDistances``
     (distance < safety distance) for every pair of 20,000 random configurations (10,000 per
-    robot) with the paper model (3,000 with the full model), many pairs within 1 mm of the margin."""
+    robot) with the paper model (3,000 with the full model), many pairs within 1 mm of the margin.
+    Both with the same Coal requests (``geometry_data``: no GJK guess cached between calls)."""
     near = 0
     n_cfg = 10_000 if model_name == "paper" else 1_500
     for robot, seed in ((robot_paper, 2), (robot_proto, 3)):
         ch = FeasibilityChecker(robot, collision_model=model_name)
         q = _random_tree_configurations(robot, n_cfg, seed)
         fast = ch.collisions.distances(q)
-        gdata = pin.GeometryData(ch.gmodel)
+        gdata = geometry_data(ch.gmodel)
         data = robot.create_data()
         ref = np.empty_like(fast.lower)
         for n in range(len(q)):
@@ -94,7 +95,7 @@ def test_two_links_pushed_into_each_other_fail_with_that_pair(robot_paper, check
     assert hit.size, "no collision found turning theta11"
     k = int(hit[0])
     assert res.ok[k - 1] or res.failed[k - 1] != "collision"
-    gdata = pin.GeometryData(checker.gmodel)
+    gdata = geometry_data(checker.gmodel)
     pin.computeDistances(robot_paper.model, robot_paper.create_data(), checker.gmodel, gdata, qs[k])
     cm = checker.gmodel
     ref = {tuple(sorted((robot_paper.model.frames[cm.geometryObjects[cp.first].parentFrame].name,

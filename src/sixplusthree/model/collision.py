@@ -30,9 +30,31 @@ import pinocchio as pin
 
 from ..orientation import quaternion_to_rotation
 
+#: configurations per block of the pair bounds (their temporaries then stay in the CPU caches:
+#: about 1.5x faster than one block of 4000, ``analysis/bench_workspace.py``)
+CHUNK = 1000
 #: m; Coal's GJK cylinder distance differs from the exact one by at most ~1e-6 m
 #: (default tolerance, /work/shared/notes): bounds closer than this to the margin go to Coal.
 GJK_BAND = 1e-5
+
+
+
+def geometry_data(gmodel: pin.GeometryModel) -> pin.GeometryData:
+    """A ``pin.GeometryData`` whose Coal distance requests start GJK from Coal's default guess
+    every call. Pinocchio enables the cached guess (the previous call's result for the pair),
+    which makes a distance depend on the call history by up to ~1e-7 m (measured: 4.99994e-3
+    vs 4.99999e-3 m for one pose of ``paper_workspace``), so a verdict within that of the
+    safety distance could depend on which poses were checked before; without it the same
+    configuration always gets the same verdict (the marches equal the plain march exactly)."""
+    import warnings
+
+    gdata = pin.GeometryData(gmodel)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # coal 3 keeps this switch, deprecated
+        for req in gdata.distanceRequests:
+            req.enable_cached_gjk_guess = False
+    return gdata
+
 
 # ------------------------------------------------------------------------------ tree kinematics
 
@@ -55,6 +77,12 @@ class _Joint:
     @property
     def K2(self) -> np.ndarray:
         return self.K @ self.K
+
+
+def _coordinate_axis(w: np.ndarray) -> int | None:
+    """k when the unit axis w is +-e_k (to 1e-12), else None."""
+    k = int(np.argmax(np.abs(w)))
+    return k if abs(abs(w[k]) - 1.0) < 1e-12 else None
 
 
 class TreeKinematics:
@@ -112,11 +140,21 @@ class TreeKinematics:
                 t[jt.index] = tb + np.einsum("ijn,jn->in", Rb, q[:, jt.iq : jt.iq + 3].T)
             else:
                 a = jt.scale * q[:, jt.iq]
-                sa, ca = np.sin(a), 1.0 - np.cos(a)
-                # Rb exp([w] a) = Rb + sin(a) Rb K + (1 - cos(a)) Rb K^2 (Rodrigues)
-                RK = np.einsum("ijn,jk->ikn", Rb, jt.K)
-                RK2 = np.einsum("ijn,jk->ikn", Rb, jt.K2)
-                R[jt.index] = Rb + sa * RK + ca * RK2
+                k = _coordinate_axis(jt.axis)
+                if k is not None:
+                    # about +-e_k: two columns of Rb turn in their plane
+                    i, j = (k + 1) % 3, (k + 2) % 3
+                    sa, ca = np.sin(a) * np.sign(jt.axis[k]), np.cos(a)
+                    Rn = R[jt.index]
+                    Rn[:, k] = Rb[:, k]
+                    Rn[:, i] = ca * Rb[:, i] + sa * Rb[:, j]
+                    Rn[:, j] = ca * Rb[:, j] - sa * Rb[:, i]
+                else:
+                    sa, ca = np.sin(a), 1.0 - np.cos(a)
+                    # Rb exp([w] a) = Rb + sin(a) Rb K + (1 - cos(a)) Rb K^2 (Rodrigues)
+                    RK = np.einsum("ijn,jk->ikn", Rb, jt.K)
+                    RK2 = np.einsum("ijn,jk->ikn", Rb, jt.K2)
+                    R[jt.index] = Rb + sa * RK + ca * RK2
                 t[jt.index] = tb
         return R, t
 
@@ -225,6 +263,15 @@ class PairDistances:
     exact: np.ndarray  # (N, P) bool
     close: np.ndarray  # (N, P) bool
     n_coal_calls: int
+    #: (3, G, N) world start point and direction (start + t d, t in [0, 1]) of every cylinder's
+    #: axis segment, for callers that bound pieces of it (the march's clearance proofs)
+    start: np.ndarray | None = None
+    direction: np.ndarray | None = None
+
+    def rows(self, idx: np.ndarray) -> PairDistances:
+        """The configurations ``idx`` of these distances."""
+        seg = (None, None) if self.start is None else (self.start[:, :, idx], self.direction[:, :, idx])
+        return PairDistances(self.lower[idx], self.upper[idx], self.exact[idx], self.close[idx], 0, *seg)
 
 
 class CollisionChecker:
@@ -236,7 +283,7 @@ class CollisionChecker:
         self.safety = float(safety_distance)
         self.kin = kinematics or TreeKinematics(model)
         self.cyl = cylinder_set(model, gmodel)
-        self._gdata = pin.GeometryData(gmodel)  # Coal through Pinocchio: the computeDistances code path
+        self._gdata = geometry_data(gmodel)  # Coal through Pinocchio: the computeDistances code path
         r = self.cyl.radius
         inner = np.minimum(r, self.cyl.half_length)
         self._inner_radius = inner
@@ -256,20 +303,22 @@ class CollisionChecker:
         t = np.swapaxes(tg + np.einsum("gnij,gj->gni", Rg, c.t_local), 0, 1)
         return R, t
 
-    def distances(self, q: np.ndarray, exact: str = "margin", pairs: np.ndarray | None = None) -> PairDistances:
+    def distances(self, q: np.ndarray, exact: str = "margin", pairs: np.ndarray | None = None, tight: float = 0.0) -> PairDistances:
         """Bounds and verdicts at tree configurations q (N, nq).
 
         ``exact="margin"``: Coal only for pairs whose bounds straddle the safety distance (the
         fast route); ``"all"``: Coal for every pair (a reference). ``pairs`` (N, P) bool: only
         these entries are evaluated (the caller has proven the others farther than the safety
-        distance, e.g. the refined march); the others get lower = upper = inf, not close.
+        distance, e.g. the refined march); the others get lower = upper = inf, not close; the
+        result then carries the axis segments. ``tight`` (m): pairs whose sphere bound is
+        below the safety distance + ``tight`` get the capsule lower bound even when the sphere
+        bound already clears them (a tighter bound for the march's proofs; same verdicts).
         """
         c = self.cyl
         Rj, tj = self.kin.components(q)  # (nj, 3, 3, N), (nj, 3, N)
         Rg = Rj[c.joint]  # (G, 3, 3, N)
         axis = np.einsum("gijn,gj->ign", Rg, c.R_local[:, :, 2])  # (3, G, N)
         cen = np.einsum("gijn,gj->ign", Rg, c.t_local) + np.swapaxes(tj[c.joint], 0, 1)
-        a, b = c.first, c.second
         h = c.half_length[None, :, None]
         n = cen.shape[-1]
         start = np.ascontiguousarray(cen - h * axis).reshape(3, -1)  # (3, G * N): flat gathers
@@ -280,30 +329,18 @@ class CollisionChecker:
             pairs = np.asarray(pairs, dtype=bool)
             if pairs.shape != (n, c.n_pairs):
                 raise ValueError(f"pair mask of shape {pairs.shape}, expected {(n, c.n_pairs)}")
-            return self._masked_distances(Rj, tj, cen.reshape(3, -1), start, d, axis, pairs, exact)
-        # sphere bound first: |c_a - c_b| - (h_a + r_a) - (h_b + r_b) <= d   (P, N); np.take is
-        # several times faster than fancy indexing here
-        dc = np.take(cen, a, axis=1) - np.take(cen, b, axis=1)
-        lower = np.sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]) - (self._sphere[a] + self._sphere[b])[:, None]
-        cen = cen.reshape(3, -1)
-        upper = np.full_like(lower, np.inf)
-        cand = lower < self.safety + GJK_BAND + (0.0 if exact == "margin" else 10.0)
-        if np.any(cand):
-            p_idx, n_idx = np.nonzero(cand)
-            pa, pb = a[p_idx], b[p_idx]
-            fa, fb = pa * n + n_idx, pb * n + n_idx
-            lower[p_idx, n_idx] = segment_distance_T(np.take(start, fa, axis=1), np.take(d, fa, axis=1), np.take(start, fb, axis=1),
-                                                     np.take(d, fb, axis=1)) - c.radius[pa] - c.radius[pb]
-            near = lower[p_idx, n_idx] < self.safety + GJK_BAND
-            p2, n2 = p_idx[near], n_idx[near]
-            qa, qb = a[p2], b[p2]
-            ga, gb = qa * n + n2, qb * n + n2
-            IA, IB = self._inner_half[qa], self._inner_half[qb]
-            A, B = np.take(cen, ga, axis=1), np.take(cen, gb, axis=1)
-            UA, UB = np.take(axis, ga, axis=1), np.take(axis, gb, axis=1)
-            upper[p2, n2] = segment_distance_T(A - IA * UA, 2 * IA * UA, B - IB * UB, 2 * IB * UB) - self._inner_radius[qa] - self._inner_radius[qb]
-        lower = lower.T  # (N, P)
-        upper = upper.T
+            return self._masked_distances(Rj, tj, cen.reshape(3, -1), start, d, axis, pairs, exact, tight)
+        reach = self.safety + GJK_BAND + (tight if exact == "margin" else 10.0)
+        lower = np.empty((n, c.n_pairs))
+        upper = np.empty((n, c.n_pairs))
+        G = c.radius.size
+        cen3, start3, d3, axis3 = cen, start.reshape(3, G, n), d.reshape(3, G, n), axis.reshape(3, G, n)
+        for i0 in range(0, n, CHUNK):
+            i1 = min(n, i0 + CHUNK)
+            part = [np.ascontiguousarray(x[:, :, i0:i1]) for x in (cen3, start3, d3, axis3)]
+            lo, up = self._dense_bounds(*part, reach)
+            lower[i0:i1] = lo.T
+            upper[i0:i1] = up.T
         exact_mask = np.zeros(lower.shape, dtype=bool)
         if exact == "margin":
             # GJK's cylinder distance is within ~1e-6 m of the true one: within GJK_BAND of the
@@ -324,7 +361,38 @@ class CollisionChecker:
         close = np.where(exact_mask, lower < self.safety, upper < self.safety - GJK_BAND)
         return PairDistances(lower, upper, exact_mask, close, calls)
 
-    def _masked_distances(self, Rj, tj, cen, start, d, axis, pairs: np.ndarray, exact: str) -> PairDistances:
+    def _dense_bounds(self, cen, start, d, axis, reach: float) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds (P, n) of every pair's distance for n configurations (arrays
+        (3, G, n)): the sphere bound |c_a - c_b| - (h_a + r_a) - (h_b + r_b) first, the capsule
+        bound where that is below ``reach``, the inner-capsule upper bound where the lower
+        bound is within the GJK band of the safety distance (inf elsewhere)."""
+        c = self.cyl
+        a, b = c.first, c.second
+        n = cen.shape[-1]
+        # np.take is several times faster than fancy indexing here
+        dc = np.take(cen, a, axis=1) - np.take(cen, b, axis=1)
+        lower = np.sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]) - (self._sphere[a] + self._sphere[b])[:, None]
+        upper = np.full_like(lower, np.inf)
+        cand = lower < reach
+        if np.any(cand):
+            cen, start, d, axis = (x.reshape(3, -1) for x in (cen, start, d, axis))
+            p_idx, n_idx = np.nonzero(cand)
+            pa, pb = a[p_idx], b[p_idx]
+            fa, fb = pa * n + n_idx, pb * n + n_idx
+            lo = segment_distance_T(np.take(start, fa, axis=1), np.take(d, fa, axis=1), np.take(start, fb, axis=1),
+                                    np.take(d, fb, axis=1)) - c.radius[pa] - c.radius[pb]
+            lower[p_idx, n_idx] = lo
+            near = lo < self.safety + GJK_BAND
+            p2, n2 = p_idx[near], n_idx[near]
+            qa, qb = a[p2], b[p2]
+            ga, gb = qa * n + n2, qb * n + n2
+            IA, IB = self._inner_half[qa], self._inner_half[qb]
+            A, B = np.take(cen, ga, axis=1), np.take(cen, gb, axis=1)
+            UA, UB = np.take(axis, ga, axis=1), np.take(axis, gb, axis=1)
+            upper[p2, n2] = segment_distance_T(A - IA * UA, 2 * IA * UA, B - IB * UB, 2 * IB * UB) - self._inner_radius[qa] - self._inner_radius[qb]
+        return lower, upper
+
+    def _masked_distances(self, Rj, tj, cen, start, d, axis, pairs: np.ndarray, exact: str, tight: float) -> PairDistances:
         """:meth:`distances` of the entries ``pairs`` (N, P) only, computed on the flat list of
         entries (the same bounds, thresholds and Coal calls entry by entry as the dense route)."""
         c = self.cyl
@@ -335,7 +403,7 @@ class CollisionChecker:
         dc = np.take(cen, fa, axis=1) - np.take(cen, fb, axis=1)
         lo = np.sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]) - (self._sphere[a] + self._sphere[b])
         up = np.full_like(lo, np.inf)
-        cand = np.nonzero(lo < self.safety + GJK_BAND + (0.0 if exact == "margin" else 10.0))[0]
+        cand = np.nonzero(lo < self.safety + GJK_BAND + (tight if exact == "margin" else 10.0))[0]
         if cand.size:
             ga, gb = fa[cand], fb[cand]
             lo[cand] = segment_distance_T(np.take(start, ga, axis=1), np.take(d, ga, axis=1), np.take(start, gb, axis=1),
@@ -371,7 +439,8 @@ class CollisionChecker:
         upper[en, ep] = up
         exact_mask[en, ep] = ex
         close_mask[en, ep] = close
-        return PairDistances(lower, upper, exact_mask, close_mask, calls)
+        G = c.radius.size
+        return PairDistances(lower, upper, exact_mask, close_mask, calls, start.reshape(3, G, n), d.reshape(3, G, n))
 
     def _coal_distance(self, R: np.ndarray, t: np.ndarray, k: int) -> float:
         """Coal's distance of pair k, by ``pin.computeDistance`` (the same code, shapes and
@@ -389,6 +458,11 @@ class CollisionChecker:
 # ------------------------------------------------------------------------------ speed bounds
 
 BODY_KINDS = ("link1", "link2", "link6", "link3", "link5", "platform")
+#: where each cylinder's axis is cut for the march's clearance proofs, as fractions of its
+#: length from the end nearer the body's anchor: pieces near the anchor move slower, and the
+#: closest approach is often there (links i3 near S_i, by the platform)
+PIECE_CUTS = (0.0, 1.0 / 16, 1.0 / 8, 1.0 / 4, 1.0 / 2, 1.0)
+N_PIECES = len(PIECE_CUTS) - 1
 
 
 @dataclass(frozen=True)
@@ -401,12 +475,18 @@ class AnchorBounds:
     link1 on the axis e_i1 (fixed, turns at theta1'), link2 and link6 at F_i (fixed), link3 at
     S_i (moves with the platform side), link5 at H_i (|H_i - F_i| = ``h_radius[leg]`` from F_i, on
     link 6), the platform side (platform, links i4, jaws) at the platform centre.
+    ``piece_cuts`` (G, N_PIECES + 1): the axis cut at ``PIECE_CUTS`` from its end nearer the
+    anchor, as increasing parameters t in [0, 1] of the segment start + t (end - start);
+    ``piece_reach`` (G, N_PIECES): the reach of each piece (the platform side keeps its whole
+    ``reach``). Kind -1: fixed to the base.
     """
 
     kind: np.ndarray  # (G,) int
     leg: np.ndarray  # (G,) int
     reach: np.ndarray  # (G,) m
     h_radius: np.ndarray  # (3,) m, |H_i - F_i|
+    piece_reach: np.ndarray  # (G, N_PIECES) m
+    piece_cuts: np.ndarray  # (G, N_PIECES + 1)
 
 
 def anchor_bounds(model: pin.Model, cyl: CylinderSet) -> AnchorBounds:
@@ -418,6 +498,8 @@ def anchor_bounds(model: pin.Model, cyl: CylinderSet) -> AnchorBounds:
     kind = np.zeros(len(cyl.names), dtype=int)
     leg = np.full(len(cyl.names), -1, dtype=int)
     reach = np.zeros(len(cyl.names))
+    piece_reach = np.zeros((len(cyl.names), N_PIECES))
+    piece_cuts = np.tile(np.asarray(PIECE_CUTS), (len(cyl.names), 1))
     h_radius = np.zeros(3)
     for i in range(3):
         h_radius[i] = float(np.linalg.norm(model.jointPlacements[model.getJointId(f"leg{i + 1}_knee")].translation))
@@ -445,17 +527,23 @@ def anchor_bounds(model: pin.Model, cyl: CylinderSet) -> AnchorBounds:
             else:
                 anchor = np.zeros(3)  # joint origin: F_i (theta2, theta3) or H_i (knee)
             reach[g] = float(np.max(np.linalg.norm(ends - anchor, axis=1)))
+            if np.linalg.norm(ends[1] - anchor) < np.linalg.norm(ends[0] - anchor):
+                piece_cuts[g] = 1.0 - piece_cuts[g][::-1]
+            # the farthest point of a segment from a point is one of its ends
+            dist = np.linalg.norm(ends[0] + np.outer(piece_cuts[g], ends[1] - ends[0]) - anchor, axis=1)
+            piece_reach[g] = np.maximum(dist[:-1], dist[1:])
         elif root[0] in chain:
             kind[g] = BODY_KINDS.index("platform")
             # distance to the platform origin along the chain (triangle inequality: the beta and
             # jaw joints in between are held along a ray but their angles are arbitrary)
             below = chain[: chain.index(root[0])]
             reach[g] = float(np.max(np.linalg.norm(ends, axis=1))) + sum(float(np.linalg.norm(model.jointPlacements[jj].translation)) for jj in below)
+            piece_reach[g] = reach[g]
         elif j == 0:
             kind[g] = -1  # fixed to the base
         else:
             raise NotImplementedError(f"cylinder {cyl.names[g]} on joint {model.names[j]}: no speed bound")
-    return AnchorBounds(kind, leg, reach, h_radius)
+    return AnchorBounds(kind, leg, reach, h_radius, piece_reach, piece_cuts)
 
 
 # ------------------------------------------------------------------------------ full model

@@ -26,7 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import ParameterError
 from ..geometry import cross, dot
@@ -101,7 +100,6 @@ class FeasibilityChecker:
         self.gmodel = robot.collision_model if collision_model == "paper" else full_collision_model(robot)
         self.kinematics = TreeKinematics(robot.model)
         self.collisions = CollisionChecker(robot.model, self.gmodel, lim.safety_distance, self.kinematics)
-        self.gdata = pin.GeometryData(self.gmodel)
         g = self.geometry
         # the s2-s7 angle interval as an interval of rho = |S_i - F_i| (law of cosines)
         lo, hi = lim.s2_s7_angle
@@ -143,13 +141,16 @@ class FeasibilityChecker:
 
     # -------------------------------------------------------------------- poses
     def check_poses(self, p, Q, beta, collisions: bool | None = None, all_limits: bool = False,
-                    pairs: np.ndarray | None = None) -> FeasibilityResult:
+                    pairs=None, tight: float = 0.0) -> FeasibilityResult:
         """Feasibility of N poses: p (N, 3) m, Q (N, 3, 3), beta (N, 3) rad (broadcast).
 
         Collisions are checked for poses that pass every kinematic limit (all poses with
         ``all_limits=True``), unless ``collisions`` is False or the checker ignores them.
         ``pairs`` (N, P) bool: evaluate only these pairs (the caller proved the others clear,
-        :meth:`CollisionChecker.distances`).
+        :meth:`CollisionChecker.distances`); or a function of the result of the kinematic limits
+        alone (a :class:`FeasibilityResult` without collisions) returning that mask, so the
+        caller can choose the pairs from the kinematic margins. ``tight``: see
+        :meth:`CollisionChecker.distances`.
         """
         ik = solve_batch(self.geometry, p, Q, beta, self.branch)
         joints = {k: getattr(ik, k) for k in ("theta1", "theta2", "q_elbow", "theta3", "q_knee")}
@@ -157,7 +158,7 @@ class FeasibilityChecker:
         q = None
         if self._collisions_on(collisions):
             q = tree_configurations(self.robot, ik)
-        return self._finish(ik.position, ik.beta, legs, q, all_limits, collisions, pairs)
+        return self._finish(ik.position, ik.beta, legs, q, all_limits, collisions, pairs, tight)
 
     def check_configurations(self, q: np.ndarray, collisions: bool | None = None) -> FeasibilityResult:
         """Feasibility of tree configurations q (N, nq) or (nq,) (e.g. from the FK), every limit evaluated."""
@@ -174,7 +175,8 @@ class FeasibilityChecker:
     def _collisions_on(self, collisions: bool | None) -> bool:
         return (not self.ignore_collisions) if collisions is None else bool(collisions) and not self.ignore_collisions
 
-    def _finish(self, p, beta, legs: LegState, q, all_limits: bool, collisions: bool | None, pair_mask=None) -> FeasibilityResult:
+    def _finish(self, p, beta, legs: LegState, q, all_limits: bool, collisions: bool | None, pair_mask=None,
+                tight: float = 0.0) -> FeasibilityResult:
         n = p.shape[0]
         margins: dict[str, np.ndarray] = {"ik": np.where(np.all(legs.ik_ok, axis=-1), np.inf, -1.0)}
         margins["platform_z"] = p[:, 2] - self.limits.platform_min_z
@@ -191,8 +193,12 @@ class FeasibilityChecker:
         margins["collision"] = np.full(n, np.inf)
         if q is not None and self._collisions_on(collisions):
             sel = np.arange(n) if all_limits else np.nonzero(kin_ok)[0]
+            if callable(pair_mask):
+                kin = FeasibilityResult(kin_ok, np.full(n, "", dtype="<U16"), np.zeros(n), np.full(n, "", dtype="<U16"),
+                                        dict(margins), [[] for _ in range(n)], legs)
+                pair_mask = pair_mask(kin)
             if sel.size:
-                dist = self.collisions.distances(q[sel], pairs=None if pair_mask is None else np.asarray(pair_mask, dtype=bool)[sel])
+                dist = self.collisions.distances(q[sel], pairs=None if pair_mask is None else np.asarray(pair_mask, dtype=bool)[sel], tight=tight)
                 slack = np.where(dist.exact, dist.lower, np.where(dist.close, dist.upper, dist.lower)) - self.limits.safety_distance
                 hit = dist.close.any(axis=1)
                 margins["collision"][sel] = np.where(hit, np.minimum(slack.min(axis=1), -0.0), np.maximum(slack.min(axis=1), 0.0))

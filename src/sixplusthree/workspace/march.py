@@ -37,13 +37,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
-from ..model.collision import GJK_BAND
+from ..model.collision import BODY_KINDS, GJK_BAND, N_PIECES, segment_distance_T
 from ..model.feasibility import FeasibilityChecker, FeasibilityResult
 
 COOLDOWN = 4
+#: pair proofs: the stretch c = PROOF_FRACTION x s1 (tight rates), then for the pairs proven
+#: over all of it the longer stretches c x PROOF_EXTENSIONS (``pair_clearance``); measured on
+#: slabs of both paper-resolution workspaces (fewest evaluations x cost)
+PROOF_FRACTION = 0.25
+PROOF_EXTENSIONS = (4.0,)
 PoseFunction = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
@@ -86,48 +92,141 @@ def _kinematic_stretch(checker: FeasibilityChecker, res: FeasibilityResult, rate
     return np.maximum(s1, 0.0)
 
 
-def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s: np.ndarray):
+def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s: np.ndarray, step: float = 0.0):
     """Angular rate bounds (M, 3) of the five-bar plane (w1), link i2 (w2) and link i3 (w3) in
-    it, valid over a stretch s <= s1 (module docstring: a_i and rho_i stay within a_i - v_S s
-    and rho_i +- v_S s, clipped to their limits, which bounds sin(psi_i) from below)."""
+    it, valid over a stretch s (module docstring: a_i and rho_i stay within a_i - v_S s and
+    rho_i +- v_S s, clipped to their limits, which bounds sin(psi_i) from below).
+
+    Up to the kinematic stretch s1 the limits hold everywhere; beyond it they hold at the
+    grid points the march has found feasible, so there the clip is widened by v_S x step / 2
+    (every point of the path is within half a step of such a grid point). ``step`` = 0: the
+    stretch must not exceed s1."""
     legs = res.legs
     g = checker.geometry
     lim = checker.limits
     vS = np.maximum(rates.v_S, 1e-12)
     rho_lo, rho_hi = checker.rho_limits
+    half = vS * (0.5 * step)
     l2l3 = 2 * g.l2 * g.l3
-    a_lb = np.maximum(legs.axis_distance - vS * s[:, None], lim.min_S_to_axis1)
-    r1 = np.clip(legs.rho - vS * s[:, None], rho_lo, rho_hi)
-    r2 = np.clip(legs.rho + vS * s[:, None], rho_lo, rho_hi)
+    a_lb = np.maximum(legs.axis_distance - vS * s[:, None], lim.min_S_to_axis1 - half)
+    r1 = np.clip(legs.rho - vS * s[:, None], rho_lo - half, rho_hi + half)
+    r2 = np.clip(legs.rho + vS * s[:, None], rho_lo - half, rho_hi + half)
     c1 = np.clip((g.l2**2 + g.l3**2 - r1**2) / l2l3, -1, 1)
     c2 = np.clip((g.l2**2 + g.l3**2 - r2**2) / l2l3, -1, 1)
     sin_lb = np.minimum(np.sqrt(1 - c1**2), np.sqrt(1 - c2**2))
-    return vS / a_lb, vS / (g.l2 * sin_lb), vS / (g.l3 * sin_lb)
+    return vS / np.maximum(a_lb, 1e-300), vS / (g.l2 * sin_lb), vS / (g.l3 * sin_lb)
 
 
-def cylinder_speeds(checker: FeasibilityChecker, rates: RayRates, w1, w2, w3) -> np.ndarray:
-    """(M, G) speed bound of every point of each cylinder's axis: v_anchor + omega_body x reach
-    (:class:`AnchorBounds`); a pair's distance changes at most by the sum of its two speeds."""
+FRAMES = ("world", "platform", "leg")
+_FIXED = len(BODY_KINDS)  # table index of the bodies fixed to the base (kind -1)
+
+
+@dataclass(frozen=True)
+class PairFrames:
+    """Static data of the collision pairs for their rate bounds: the two cylinders, whether
+    the ``platform`` frame applies (both bodies are links i3 or the platform side) and the
+    ``leg`` frame (both on the same leg) (:func:`speed_tables`), and which cylinder is cut into
+    pieces (``cut_first``: the one with the larger reach; the platform side never)."""
+
+    first: np.ndarray
+    second: np.ndarray
+    platform: np.ndarray
+    same_leg: np.ndarray
+    cut_first: np.ndarray
+    primary: np.ndarray  # index into FRAMES: leg for the same leg, else world
+    cut_link3: np.ndarray  # the cut cylinder is a link i3 (the only pieces worth their cost)
+
+    @classmethod
+    def of(cls, checker: FeasibilityChecker) -> PairFrames:
+        an = checker.anchors
+        cyl = checker.collisions.cyl
+        a, b = cyl.first, cyl.second
+        plat = BODY_KINDS.index("platform")
+        rigid = np.isin(an.kind, (BODY_KINDS.index("link3"), plat))
+        cut_first = ((an.reach[a] >= an.reach[b]) & (an.kind[a] != plat)) | (an.kind[b] == plat)
+        same = (an.leg[a] == an.leg[b]) & (an.leg[a] >= 0)
+        l3 = an.kind == BODY_KINDS.index("link3")
+        return cls(a, b, rigid[a] & rigid[b], same, cut_first, np.where(same, FRAMES.index("leg"), FRAMES.index("world")), np.where(cut_first, l3[a], l3[b]))
+
+
+def speed_tables(checker: FeasibilityChecker, rates: RayRates, w1, w2, w3, pieces: bool = False):
+    """Speed bounds of the axis points of every cylinder per frame, (3, M, G) in ``FRAMES``
+    order, or with ``pieces`` its two parts A, B (each (3, M, G)): a point at distance r from
+    its body's anchor (:class:`AnchorBounds`) moves at most at A + B r, with per body kind and
+    leg:
+
+    ``world``;
+    ``platform``: relative to the platform (links i3 and the platform side only; inf for the
+        others): along a ray beta is held, so S_i is fixed to the platform and the platform side
+        is at rest, and link i3 turns at most at its world rate + Omega about S_i;
+    ``leg``: relative to the leg's plane, which turns about e_i1 (the legs' links only): the
+        turn w1 moves all of a leg rigidly and S_i moves in the plane at most at v_S (the plane
+        follows S_i's azimuth), so the w1 terms drop.
+
+    The distance of two points changes at most at their relative speed, the sum of their speeds
+    in any one frame (:func:`pair_rates`; ``leg`` for two bodies of the same leg only)."""
     an = checker.anchors
     vS = np.maximum(rates.v_S, 1e-12)
+    h = an.h_radius
     M = vS.shape[0]
-    # per body kind (BODY_KINDS order) and leg: anchor speed and angular rate bounds
-    v_anchor = np.stack([np.zeros((M, 3)), np.zeros((M, 3)), np.zeros((M, 3)), vS, an.h_radius * (w1 + w3)], axis=1)
-    om = np.stack([w1, w1 + w2, w1 + w3, w1 + w3, w1 + w2], axis=1)  # (M, 5, 3)
-    speed = np.zeros((M, an.kind.size))
-    legside = (an.kind >= 0) & (an.kind < 5)
-    ks, ls = an.kind[legside], an.leg[legside]
-    speed[:, legside] = v_anchor[:, ks, ls] + om[:, ks, ls] * an.reach[legside]
-    plat = an.kind == 5
-    speed[:, plat] = rates.v_p[:, None] + rates.omega[:, None] * an.reach[plat]
-    return speed
+    z = np.zeros((M, 3))
+    inf = np.full((M, 3), np.inf)
+    om = rates.omega[:, None] * np.ones(3)
+    vp = rates.v_p[:, None] * np.ones(3)
+    # kinds: link1, link2, link6, link3, link5, platform, fixed to the base; frames as FRAMES
+    A = np.stack([np.stack([z, z, z, vS, h * (w1 + w3), vp, z], axis=1),
+                  np.stack([inf, inf, inf, z, inf, z, inf], axis=1),
+                  np.stack([z, z, z, vS, h * w3, inf, inf], axis=1)])
+    B = np.stack([np.stack([w1, w1 + w2, w1 + w3, w1 + w3, w1 + w2, om, z], axis=1),
+                  np.stack([z, z, z, w1 + w3 + om, z, z, z], axis=1),
+                  np.stack([z, w2, w3, w3, w2, z, z], axis=1)])
+    k = np.where(an.kind < 0, _FIXED, an.kind)
+    i = np.where(an.leg < 0, 0, an.leg)
+    Ag, Bg = A[:, :, k, i], B[:, :, k, i]  # (3, M, G)
+    if pieces:
+        return Ag, Bg
+    return Ag + Bg * an.reach
 
 
-def pair_rates(checker: FeasibilityChecker, rates: RayRates, w1, w2, w3) -> np.ndarray:
-    """(M, P) bound of the rate of every pair's distance (:func:`cylinder_speeds`)."""
-    speed = cylinder_speeds(checker, rates, w1, w2, w3)
-    cyl = checker.collisions.cyl
-    return speed[:, cyl.first] + speed[:, cyl.second]
+def pair_rates(frames: PairFrames, speeds: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Bound of the rate of the distance of pair ``cols`` at rows ``rows`` (flat entries): the
+    sum of the two cylinders' speeds (:func:`speed_tables`) in the frame that bounds it best:
+    ``leg`` for two bodies of the same leg (it is never worse than ``world`` there), the
+    smaller of ``world`` and ``platform`` for links i3 and the platform side, else ``world``."""
+    ga, gb = frames.first[cols], frames.second[cols]
+    _, M, G = speeds.shape
+    f = (frames.primary[cols] * M + rows) * G
+    rate = np.take(speeds, f + ga) + np.take(speeds, f + gb)
+    e = np.nonzero(frames.platform[cols])[0]
+    if e.size:
+        f = (M + rows[e]) * G
+        rate[e] = np.minimum(rate[e], np.take(speeds, f + ga[e]) + np.take(speeds, f + gb[e]))
+    return rate
+
+
+def _piece_rates(frames: PairFrames, checker: FeasibilityChecker, parts, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """(N_PIECES, E) rate bounds of each piece of the cut cylinder of pair ``cols`` against
+    the whole other one (:func:`pair_rates` with the pieces' reaches; ``parts`` = A, B of
+    :func:`speed_tables`)."""
+    A, B = parts
+    _, M, G = A.shape
+    an = checker.anchors
+    ga, gb = frames.first[cols], frames.second[cols]
+    cut = frames.cut_first[cols]
+    gc, go = np.where(cut, ga, gb), np.where(cut, gb, ga)
+    reach = an.piece_reach[gc].T  # (N_PIECES, E)
+
+    def frame(f, r, c, o):
+        i, j = f + c, f + o
+        return np.take(A, i), np.take(B, i), np.take(A, j) + np.take(B, j) * an.reach[o]
+
+    Ac, Bc, So = frame((frames.primary[cols] * M + rows) * G, rows, gc, go)
+    rate = Ac + Bc * reach + So
+    e = np.nonzero(frames.platform[cols])[0]
+    if e.size:
+        Ac, Bc, So = frame((M + rows[e]) * G, rows[e], gc[e], go[e])
+        rate[:, e] = np.minimum(rate[:, e], Ac + Bc * reach[:, e] + So)
+    return rate
 
 
 def pair_slack(checker: FeasibilityChecker, lower: np.ndarray, exact: np.ndarray) -> np.ndarray:
@@ -139,45 +238,76 @@ def pair_slack(checker: FeasibilityChecker, lower: np.ndarray, exact: np.ndarray
     return true_lb - checker.limits.safety_distance - GJK_BAND
 
 
-def pair_clearance(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, rows: np.ndarray, cols: np.ndarray,
-                   lower: np.ndarray, exact: np.ndarray, fractions=(0.25,)) -> np.ndarray:
-    """Stretch (units of s) over which pair ``cols`` of feasible pose ``rows`` (entries, flat;
-    their distance bounds ``lower``, ``exact``) provably stays clear of the safety distance:
-    for a stretch c <= s1 the speed bounds of :func:`cylinder_speeds` hold, so the pair is
-    clear over min(c, slack / rate(c)); the best of the stretches c = s1 x ``fractions`` (a
-    shorter c has smaller rate bounds)."""
-    s1 = _kinematic_stretch(checker, res, rates)
-    slack = np.maximum(pair_slack(checker, lower, exact), 0.0)
+def _piece_slack(checker: FeasibilityChecker, dist, pos: np.ndarray, cut: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """(N_PIECES, E) slack (m) of each piece of cylinder ``cut`` against the whole cylinder
+    ``other`` at distance rows ``pos``: the capsule distance of the piece (the axis cut at
+    ``AnchorBounds.piece_cuts``) minus the radii, the safety distance and the GJK band."""
     cyl = checker.collisions.cyl
-    fa, fb = cyl.first[cols], cyl.second[cols]
-    best = np.zeros_like(slack)
-    for f in fractions:
-        c = s1 * f
-        speed = cylinder_speeds(checker, rates, *_link_rates(checker, res, rates, c))
-        pr = speed[rows, fa] + speed[rows, fb]
-        best = np.maximum(best, np.minimum(c[rows], slack / np.maximum(pr, 1e-300)))
+    S, D = dist.start, dist.direction
+    sa, da = S[:, cut, pos], D[:, cut, pos]
+    sb, db = S[:, other, pos], D[:, other, pos]
+    radii = cyl.radius[cut] + cyl.radius[other]
+    t = checker.anchors.piece_cuts[cut]  # (E, N_PIECES + 1)
+    out = np.empty((N_PIECES,) + pos.shape)
+    for j in range(N_PIECES):
+        out[j] = segment_distance_T(sa + t[:, j] * da, (t[:, j + 1] - t[:, j]) * da, sb, db) - radii
+    return out - checker.limits.safety_distance - GJK_BAND
+
+
+def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: FeasibilityResult, rates: RayRates, rows: np.ndarray,
+                   cols: np.ndarray, dist, pos: np.ndarray, step: float, need: np.ndarray | None = None,
+                   fraction: float | None = None, extensions=None) -> np.ndarray:
+    """Stretch (units of s) over which pair ``cols`` of feasible pose ``rows`` (flat entries;
+    ``dist.rows(pos)`` are their distances) provably stays clear of the safety distance.
+
+    For a stretch c the speed bounds of :func:`speed_tables` hold (:func:`_link_rates`), so the
+    pair is clear over min(c, slack / rate(c)). First c = ``fraction`` x s1 (s1 the kinematic
+    stretch: short, so tight rates); where that proves less than ``need`` (units of s; default
+    c), the cylinder with the larger reach is cut into pieces, each with its own slack and its
+    own (smaller) reach: the pair is clear while every piece is. Entries proven over all of c
+    (pairs far from the margin) then try the longer stretches c x ``extensions`` (looser rates
+    but a larger slack), so they need not be evaluated again soon."""
+    fraction = PROOF_FRACTION if fraction is None else fraction
+    extensions = PROOF_EXTENSIONS if extensions is None else extensions
+    s1 = _kinematic_stretch(checker, res, rates)
+    lower, exact = dist.lower[pos, cols], dist.exact[pos, cols]
+    slack = np.maximum(pair_slack(checker, lower, exact), 0.0)
+    w = _link_rates(checker, res, rates, s1 * fraction, step)
+    c = s1[rows] * fraction
+    best = np.minimum(c, slack / np.maximum(pair_rates(frames, speed_tables(checker, rates, *w), rows, cols), 1e-300))
+    want = c if need is None else np.minimum(need, c)
+    e = np.nonzero((best < want) & np.isfinite(lower) & frames.cut_link3[cols])[0] if dist.start is not None else np.zeros(0, int)
+    if e.size:
+        ga, gb = frames.first[cols[e]], frames.second[cols[e]]
+        cut = frames.cut_first[cols[e]]
+        ps = np.maximum(_piece_slack(checker, dist, pos[e], np.where(cut, ga, gb), np.where(cut, gb, ga)), 0.0)  # (N_PIECES, E)
+        pr = _piece_rates(frames, checker, speed_tables(checker, rates, *w, pieces=True), rows[e], cols[e])
+        best[e] = np.maximum(best[e], np.minimum(c[e], (ps / np.maximum(pr, 1e-300)).min(axis=0)))
+    for x in extensions:
+        e = np.nonzero(best >= c * (1.0 - 1e-9))[0]
+        if not e.size:
+            break
+        cx = s1 * (fraction * x)
+        tab = speed_tables(checker, rates, *_link_rates(checker, res, rates, cx, step))
+        ext = np.minimum(cx[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e]), 1e-300))
+        best[e] = np.maximum(best[e], ext)
+        c = np.where(np.isin(np.arange(c.size), e), cx[rows], c)
     return best
 
 
-def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, collisions: bool = True) -> np.ndarray:
-    """(M,) distance along the ray (units of s) over which no limit can fail, from feasible
-    poses' margins and the rate bounds (module docstring). 0 where nothing can be proven.
-    ``collisions=False``: the kinematic limits only (the march proves pairs separately)."""
+def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates) -> np.ndarray:
+    """(M,) distance along the ray (units of s) over which no kinematic limit can fail, from
+    feasible poses' margins and the rate bounds (module docstring); 0 where nothing can be
+    proven. Collision pairs are proven one by one (:class:`_PairProofs`)."""
     legs = res.legs
     lim = checker.limits
     s1 = _kinematic_stretch(checker, res, rates)
     if not checker.parallelogram:
         return np.zeros_like(s1)
-    with_pairs = collisions and res.distances is not None and not checker.ignore_collisions
 
     def bound(s):
         w1, w2, w3 = _link_rates(checker, res, rates, s)
-        s_sph = ((lim.spherical_range - legs.spherical) / (w1 + w3 + rates.omega[:, None])).min(axis=1)
-        if not with_pairs:
-            return s_sph
-        pr = pair_rates(checker, rates, w1, w2, w3)
-        s_col = np.min(np.maximum(pair_slack(checker, res.distances.lower, res.distances.exact), 0.0) / np.maximum(pr, 1e-300), axis=1)
-        return np.minimum(s_sph, s_col)
+        return ((lim.spherical_range - legs.spherical) / (w1 + w3 + rates.omega[:, None])).min(axis=1)
 
     # bound(s) is the stretch proven safe when the bounds hold over s; it decreases with s, so
     # s = min(s1, bound(s1)) is valid (bound(s) >= bound(s1) >= s); then try longer stretches
@@ -189,9 +319,14 @@ def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: Ra
 
 
 def evaluate(checker: FeasibilityChecker, p: np.ndarray, Q: np.ndarray, beta: np.ndarray) -> FeasibilityResult:
-    """Feasibility of poses with collisions evaluated at every kinematically feasible pose
-    (so the refined march has every pair's bound)."""
+    """Feasibility of poses with collisions evaluated at every kinematically feasible pose."""
     return checker.check_poses(p, Q, beta)
+
+
+def _steps(s: np.ndarray, step: float, n_steps: int) -> np.ndarray:
+    """Whole grid steps inside a proven stretch s (0 where s is not finite and positive)."""
+    s = np.where(np.isfinite(s) & (s > 0), s, 0.0)
+    return np.clip(np.floor(s / step * (1.0 - 1e-12)), 0, n_steps).astype(np.int64)
 
 
 def march(
@@ -209,7 +344,11 @@ def march(
     """March ``n_rays`` rays: ``pose(ray_ids (M,), k (M,)) -> (p (M, 3), Q (M, 3, 3))``; beta
     (R, 3) rad per ray; grid index k in 0..n_steps with parameter s = k * step. ``rates`` (the
     bounds of :class:`RayRates`) are needed for ``refine``; ``evaluate_fn(p, Q, beta)`` replaces
-    the checker's evaluation (e.g. with an extra limit; then refine must be False)."""
+    the checker's evaluation (e.g. with an extra limit; then refine must be False).
+
+    With collisions a step is evaluated in two stages (one ``check_poses`` call): the kinematic
+    limits give the jump J their margins allow, then only the pairs whose proofs run out
+    before k + J are evaluated, and each gets a new proof (:class:`_PairProofs`)."""
     beta = np.broadcast_to(np.asarray(beta, float), (n_rays, 3))
     ev = evaluate_fn or (lambda p, Q, b: evaluate(checker, p, Q, b))
     last = np.full(n_rays, -1, dtype=int)
@@ -218,10 +357,10 @@ def march(
     rays = np.arange(n_rays)
     k = np.zeros(n_rays, dtype=int)
     proven = np.zeros(n_rays, dtype=bool)
-    # after a bound proved nothing, a ray steps COOLDOWN plain steps before the next try (the
-    # bounds cost about as much as an evaluation; skipping them never changes the result)
+    # without pair proofs: after a bound proved nothing, a ray steps COOLDOWN plain steps before
+    # the next try (the bounds cost about as much as an evaluation; skipping them never changes
+    # the result)
     cooldown = np.zeros(n_rays, dtype=int)
-    # per ray and pair: the last grid index up to which the pair is proven clear (_PairProofs)
     proofs = _PairProofs.start(checker, n_rays, n_steps, step) if (
         refine and rates is not None and evaluate_fn is None and checker.parallelogram and not checker.ignore_collisions) else None
     evals = 0
@@ -229,11 +368,13 @@ def march(
     active = rays
     while active.size:
         p, Q = pose(active, k[active])
+        ka = k[active]
+        stage: dict = {}
         if proofs is None:
             res = ev(p, Q, beta[active])
         else:
-            todo = proofs.todo(active, k[active])
-            res = checker.check_poses(p, Q, beta[active], pairs=todo)
+            todo = partial(proofs.renewals, rays=active, k=ka, rates=rates.take(active), stage=stage)
+            res = checker.check_poses(p, Q, beta[active], pairs=todo, tight=proofs.tight)
         evals += active.size
         ok = res.ok
         bad = ~ok
@@ -247,17 +388,16 @@ def march(
         jump = np.zeros(good_rays.size, dtype=np.int64)
         if refine and rates is not None and good_rays.size:
             if proofs is not None:
-                proofs.update(res, ok, todo[ok], good_rays, k[good_rays], rates)
-            try_now = cooldown[good_rays] <= 0
-            if np.any(try_now):
-                sub = _subset(res, _rows(ok, try_now), distances=proofs is None)
-                s = safe_distance(checker, sub, rates.take(good_rays[try_now]), collisions=proofs is None)
-                jt = np.clip(np.floor(s / step * (1.0 - 1e-12)), 0, n_steps).astype(np.int64)
-                if proofs is not None:
-                    jt = np.minimum(jt, proofs.clear_steps(good_rays[try_now], k[good_rays[try_now]]))
-                jump[try_now] = jt
-                cooldown[good_rays[try_now]] = np.where(jt >= 1, 0, COOLDOWN)
-            cooldown[good_rays[~try_now]] -= 1
+                proofs.update(res, ok, stage["todo"][ok], good_rays, k[good_rays], rates, stage["J"][ok])
+                jump = np.minimum(stage["J"][ok], proofs.clear_steps(good_rays, k[good_rays]))
+            else:
+                try_now = cooldown[good_rays] <= 0
+                if np.any(try_now):
+                    sub = _subset(res, _rows(ok, try_now))
+                    jt = _steps(safe_distance(checker, sub, rates.take(good_rays[try_now])), step, n_steps)
+                    jump[try_now] = jt
+                    cooldown[good_rays[try_now]] = np.where(jt >= 1, 0, COOLDOWN)
+                cooldown[good_rays[~try_now]] -= 1
         nxt = k[good_rays] + np.maximum(jump, 1)
         proven[good_rays] = jump >= 1
         done = k[good_rays] >= n_steps
@@ -274,33 +414,57 @@ def march(
 class _PairProofs:
     """Per ray and collision pair, the last grid index ``clear`` (R, P) up to which the pair is
     proven clear of the safety distance (:func:`pair_clearance` from its slack at the grid
-    point where it was last evaluated). Only pairs whose proof has run out are evaluated, so a
-    pair far from the margin costs nothing for many steps while the close ones (links i3 by
-    the platform) are evaluated at every step; the verdicts are those of evaluating all."""
+    point where it was last evaluated). A step evaluates only the pairs whose proof runs out
+    before the jump the kinematic limits allow, so a pair far from the margin costs nothing for
+    many steps, the proofs of a ray are renewed together (the ray can jump), and the verdicts
+    are those of evaluating all. ``tight`` (m): pairs within it of the safety distance get
+    capsule bounds (longer proofs) even when their bounding spheres clear them."""
 
     checker: FeasibilityChecker
+    frames: PairFrames
     clear: np.ndarray
     n_steps: int
     step: float
+    tight: float = 0.1
 
     @classmethod
     def start(cls, checker, n_rays: int, n_steps: int, step: float) -> _PairProofs:
-        return cls(checker, np.full((n_rays, checker.collisions.cyl.n_pairs), -1, dtype=np.int64), n_steps, step)
+        return cls(checker, PairFrames.of(checker), np.full((n_rays, checker.collisions.cyl.n_pairs), -1, dtype=np.int64), n_steps, step)
 
-    def todo(self, rays: np.ndarray, k: np.ndarray) -> np.ndarray:
-        """(M, P) bool: the pairs to evaluate at grid index k of each ray."""
-        return self.clear[rays] < k[:, None]
+    def renewals(self, kin: FeasibilityResult, rays: np.ndarray, k: np.ndarray, rates: RayRates, stage: dict) -> np.ndarray:
+        """The pairs to evaluate at grid index k of ``rays`` given the result of the kinematic
+        limits there (the mask for ``check_poses(pairs=...)``): those whose proofs end before
+        the jump J the kinematic margins allow (:func:`safe_distance`), J capped at
+        PROOF_FRACTION x s1, past which only the far pairs' proofs reach (renewing the others
+        for a longer jump would be wasted). Stores J and the mask in ``stage``."""
+        J = np.zeros(rays.size, dtype=np.int64)
+        if np.any(kin.ok):
+            sub, r_ok = _subset(kin, kin.ok), rates.take(np.nonzero(kin.ok)[0])
+            J[kin.ok] = np.minimum(_steps(safe_distance(self.checker, sub, r_ok), self.step, self.n_steps),
+                                   _steps(_kinematic_stretch(self.checker, sub, r_ok) * PROOF_FRACTION, self.step, self.n_steps))
+        stage["J"] = J
+        stage["todo"] = self.todo(rays, k, J)
+        return stage["todo"]
 
-    def update(self, res: FeasibilityResult, ok: np.ndarray, evaluated: np.ndarray, good_rays, k_good, rates: RayRates) -> None:
-        """New proofs for the pairs evaluated at the feasible rows ``ok`` of ``res``."""
+    def todo(self, rays: np.ndarray, k: np.ndarray, ahead: np.ndarray | int = 0) -> np.ndarray:
+        """(M, P) bool: the pairs to evaluate at grid index k of each ray, to prove it clear
+        ``ahead`` steps on (those whose proof ends before k + ahead)."""
+        return self.clear[rays] < (k + ahead)[:, None]
+
+    def update(self, res: FeasibilityResult, ok: np.ndarray, evaluated: np.ndarray, good_rays, k_good, rates: RayRates,
+               ahead: np.ndarray) -> None:
+        """New proofs for the pairs evaluated at the feasible rows ``ok`` of ``res``, trying to
+        reach ``ahead`` steps on (a proof never shortens: the old one stays valid)."""
         er, ec = np.nonzero(evaluated)
         if not er.size:
             return
         d = res.distances  # computed for the kinematically feasible rows, which include every ok row
         pos = np.searchsorted(res.distance_rows, np.nonzero(ok)[0])[er]
-        st = pair_clearance(self.checker, _subset(res, ok, distances=False), rates.take(good_rays), er, ec, d.lower[pos, ec], d.exact[pos, ec])
+        st = pair_clearance(self.checker, self.frames, _subset(res, ok, distances=False), rates.take(good_rays), er, ec, d, pos, self.step,
+                            need=(ahead[er] + 1) * self.step)
         add = np.floor(np.minimum(st / self.step, self.n_steps + 1.0) * (1.0 - 1e-12)).astype(np.int64)
-        self.clear[good_rays[er], ec] = k_good[er] + add
+        rr = good_rays[er]
+        self.clear[rr, ec] = np.maximum(self.clear[rr, ec], k_good[er] + add)
 
     def clear_steps(self, rays: np.ndarray, k: np.ndarray) -> np.ndarray:
         """(M,) grid steps ahead over which every pair is proven clear."""
@@ -319,7 +483,6 @@ def _subset(res: FeasibilityResult, mask: np.ndarray, distances: bool = True) ->
     distances only with ``distances``)."""
     from dataclasses import replace
 
-    from ..model.collision import PairDistances
     from ..model.feasibility import LegState
 
     legs = res.legs
@@ -327,6 +490,5 @@ def _subset(res: FeasibilityResult, mask: np.ndarray, distances: bool = True) ->
     d = res.distances if distances else None
     if d is not None:
         # distances were computed only for kinematically feasible rows, which include every ok row
-        pos = np.searchsorted(res.distance_rows, np.nonzero(mask)[0])
-        d = PairDistances(d.lower[pos], d.upper[pos], d.exact[pos], d.close[pos], 0)
+        d = d.rows(np.searchsorted(res.distance_rows, np.nonzero(mask)[0]))
     return replace(res, ok=res.ok[mask], margins={k: v[mask] for k, v in res.margins.items()}, legs=L, distances=d, pairs=[])

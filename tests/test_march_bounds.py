@@ -1,0 +1,120 @@
+"""The rate bounds behind the refined march's collision-pair proofs (issue 10), against the true
+capsule distances sampled finely along translational and orientational rays.
+
+The march skips a pair while its distance provably stays above the safety distance: the pair's
+distance changes at most at the rate bound of :func:`sixplusthree.workspace.march.pair_rates`
+(whole cylinders) or :func:`~sixplusthree.workspace.march._piece_rates` (pieces of links i3)
+over a stretch c of the ray. Here every pair of feasible start poses is followed at 40 points
+inside c: d(s) >= d(0) - rate x s must hold for every pair, piece and sample (a rate that
+forgets a motion, e.g. the platform's turn in the platform frame, breaks it on these rays).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sixplusthree.model.collision import segment_distance_T
+from sixplusthree.model.feasibility import FeasibilityChecker
+from sixplusthree.orientation import tilt_torsion_matrix
+from sixplusthree.workspace import march as M
+
+BETA97 = np.full(3, np.deg2rad(97.0))
+SAMPLES = 40
+
+
+@pytest.fixture(scope="module")
+def checker(robot_paper):
+    return FeasibilityChecker(robot_paper)
+
+
+def _rays(kind: str, robot, n: int, seed: int):
+    """(pose(s) -> (p, Q) for all rays at parameter s (n,), rates, grid step)."""
+    rng = np.random.default_rng(seed)
+    g = robot.geometry
+    if kind == "translational":
+        p0 = np.column_stack([rng.uniform(-0.15, 0.15, (n, 2)), rng.uniform(0.15, 0.5, n)])
+        u = rng.normal(size=(n, 3))
+        u[: n // 2, 2] = 0.0  # the study's horizontal rays, and some climbing ones
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        rates = M.RayRates(np.ones((n, 3)), np.ones(n), np.abs(u[:, 2]), np.zeros(n))
+        return (lambda s: (p0 + s[:, None] * u, np.broadcast_to(np.eye(3), (n, 3, 3)))), rates, 0.001
+    sig, phi, th0 = rng.uniform(-np.pi, np.pi, n), rng.uniform(0, 2 * np.pi, n), rng.uniform(0, 1.0, n)
+    ang = g.phi + BETA97
+    vS = np.linalg.norm(g.d + g.l4 * np.stack([np.cos(ang), np.sin(ang), np.zeros(3)], -1), axis=-1)
+    rates = M.RayRates(np.tile(vS, (n, 1)), np.zeros(n), np.zeros(n), np.ones(n))
+    pos = np.array([0.0, 0.0, 0.35])
+    return (lambda s: (np.broadcast_to(pos, (n, 3)), tilt_torsion_matrix(phi, th0 + s, sig))), rates, np.deg2rad(1.0)
+
+
+def _distances(checker, p, Q):
+    """Feasibility with every pair evaluated (capsule bounds and axis segments of all)."""
+    n = p.shape[0]
+    return checker.check_poses(p, Q, np.broadcast_to(BETA97, (n, 3)), pairs=np.ones((n, checker.collisions.cyl.n_pairs), bool),
+                               tight=10.0, all_limits=True)
+
+
+def _capsules(checker, dist):
+    """(n, P) capsule distance of every pair from the axis segments."""
+    cyl = checker.collisions.cyl
+    S, D = dist.start, dist.direction
+    a, b = cyl.first, cyl.second
+    return (segment_distance_T(S[:, a, :], D[:, a, :], S[:, b, :], D[:, b, :]) - (cyl.radius[a] + cyl.radius[b])[:, None]).T
+
+
+@pytest.mark.parametrize("kind", ["translational", "orientational"])
+@pytest.mark.parametrize("fraction", [M.PROOF_FRACTION, M.PROOF_FRACTION * M.PROOF_EXTENSIONS[0]])
+def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, checker, kind, fraction):
+    n = 300
+    pose, rates, step = _rays(kind, robot_paper, n, seed=3)
+    res0 = _distances(checker, *pose(np.zeros(n)))
+    ok = np.nonzero(res0.ok)[0]
+    assert ok.size > 60, "too few feasible start poses"
+    sub = M._subset(res0, res0.ok)  # distances of every row: all_limits
+    r_ok = rates.take(ok)
+    s1 = M._kinematic_stretch(checker, sub, r_ok)
+    c = s1 * fraction
+    frames = M.PairFrames.of(checker)
+    P = checker.collisions.cyl.n_pairs
+    rows, cols = np.repeat(np.arange(ok.size), P), np.tile(np.arange(P), ok.size)
+    w = M._link_rates(checker, sub, r_ok, c, step)
+    rate = M.pair_rates(frames, M.speed_tables(checker, r_ok, *w), rows, cols).reshape(ok.size, P)
+    pieces = np.nonzero(frames.cut_link3)[0]
+    prow, pcol = np.repeat(np.arange(ok.size), pieces.size), np.tile(pieces, ok.size)
+    piece_rate = M._piece_rates(frames, checker, M.speed_tables(checker, r_ok, *w, pieces=True), prow, pcol)
+
+    d0 = sub.distances
+    cut = np.where(frames.cut_first[pcol], frames.first[pcol], frames.second[pcol])
+    other = np.where(frames.cut_first[pcol], frames.second[pcol], frames.first[pcol])
+    margin = checker.limits.safety_distance + M.GJK_BAND
+
+    def piece_distances(dist):
+        return M._piece_slack(checker, dist, prow, cut, other) + margin  # (N_PIECES, E)
+
+    cap0, pd0 = _capsules(checker, d0), piece_distances(d0)
+    worst, worst_piece, checked = 0.0, 0.0, 0  # largest closing distance / its bound
+    for j in range(1, SAMPLES + 1):
+        s = c * j / SAMPLES
+        full = np.zeros(n)
+        full[ok] = s
+        res = _distances(checker, *pose(full))
+        # the rate bounds need the limits of the kinematic stretch s1 along the path (they hold
+        # there by construction), not the spherical range or collisions
+        assert not np.isin(res.failed[ok], ("ik", "platform_z", "type_I", "s2_s7_angle")).any()
+        keep = np.arange(ok.size)
+        dj = res.distances.rows(ok)
+        d = _capsules(checker, dj)
+        # closing speed over the bound (1e-12 m: rounding of the distance at rest)
+        bound = rate[keep] * s[keep, None]
+        assert np.all(cap0[keep] - d <= bound + 1e-12)
+        moving = bound > 1e-6
+        worst = max(worst, float(((cap0[keep] - d)[moving] / bound[moving]).max()))
+        pd = piece_distances(dj)
+        bound = piece_rate * s[prow]
+        assert np.all(pd0 - pd <= bound + 1e-12)
+        moving = bound > 1e-6
+        worst_piece = max(worst_piece, float(((pd0 - pd)[moving] / bound[moving]).max()))
+        checked += keep.size
+    assert checked == ok.size * SAMPLES
+    # no pair or piece closed faster than its bound (asserted above); nor are the bounds vacuous
+    assert worst > 0.05 and worst_piece > 0.05, (worst, worst_piece)
