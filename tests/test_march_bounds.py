@@ -63,7 +63,7 @@ def _capsules(checker, dist):
 
 
 @pytest.mark.parametrize("kind", ["translational", "orientational"])
-@pytest.mark.parametrize("fraction", [M.PROOF_FRACTION, M.PROOF_FRACTION * M.PROOF_EXTENSIONS[0]])
+@pytest.mark.parametrize("fraction", [M.PROOF_FRACTION, M.PROOF_FRACTION * M.PROOF_EXTENSION])
 def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, checker, kind, fraction):
     n = 300
     pose, rates, step = _rays(kind, robot_paper, n, seed=3)

@@ -8,10 +8,12 @@ configurations at once:
 1. :class:`TreeKinematics` places every joint by a vectorised forward kinematics of the opened
    tree (free-flyer root and revolute / mimic joints, read from the Pinocchio model, checked
    against ``pin.forwardKinematics`` in the tests), so no Python loop over configurations;
-2. every registered pair gets a lower bound of its cylinder distance, the distance of the two
-   capsules that contain the cylinders (radius r, axis length L: d_capsule(L) <= d_cylinder),
-   and an upper bound, the distance of two capsules contained in them (radius min(r, L/2),
-   length L - 2 min(r, L/2)); the capsule distance is the analytic segment-segment distance;
+2. every registered pair gets a lower bound of its cylinder distance, first from the balls
+   around the cylinders, then where that is small the distance of the two capsules that
+   contain them (the analytic segment-segment distance minus the radii), and near the margin an
+   upper bound, the distance of two points of the cylinders (the axes' closest points moved
+   to the lateral surfaces; equal to the lower bound, so exact, when both closest points are
+   inside the axis segments, as for links side by side);
 3. only a pair whose bounds straddle the safety distance goes to Coal's exact ``distance`` (the
    same shapes and the same default ``DistanceRequest`` as ``pin.computeDistances``).
 
@@ -33,6 +35,8 @@ from ..orientation import quaternion_to_rotation
 #: configurations per block of the pair bounds (their temporaries then stay in the CPU caches:
 #: about 1.5x faster than one block of 4000, ``analysis/bench_workspace.py``)
 CHUNK = 1000
+#: m; margin of the float32 sphere bound (CollisionChecker._sphere_bound)
+SPHERE_TOL = 1e-5
 #: m; Coal's GJK cylinder distance differs from the exact one by at most ~1e-6 m
 #: (default tolerance, /work/shared/notes): bounds closer than this to the margin go to Coal.
 GJK_BAND = 1e-5
@@ -77,6 +81,25 @@ class _Joint:
     @property
     def K2(self) -> np.ndarray:
         return self.K @ self.K
+
+
+def _apply_constant(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R v for rotations R (3, 3, N) and a constant vector v (3,): (3, N); zero entries of v
+    cost nothing (joint offsets are mostly along one axis)."""
+    out = np.zeros(R.shape[::2])
+    for j in range(3):
+        if v[j] != 0.0:
+            out += R[:, j] * v[j]
+    return out
+
+
+def _times_constant(R: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """R M for rotations R (3, 3, N) and a constant matrix M (3, 3): column by column, zero
+    entries of M (placements are mostly axis permutations) skipped."""
+    out = np.empty_like(R)
+    for k in range(3):
+        out[:, k] = _apply_constant(R, M[:, k])
+    return out
 
 
 def _coordinate_axis(w: np.ndarray) -> int | None:
@@ -131,9 +154,8 @@ class TreeKinematics:
         t[0] = 0.0
         for jt in self.joints:
             Rp, tp = R[jt.parent], t[jt.parent]
-            Rl, tl = jt.placement.rotation, jt.placement.translation
-            Rb = np.einsum("ijn,jk->ikn", Rp, Rl, optimize=False)
-            tb = tp + np.einsum("ijn,j->in", Rp, tl)
+            Rb = _times_constant(Rp, jt.placement.rotation)
+            tb = tp + _apply_constant(Rp, jt.placement.translation)
             if jt.kind == "free":
                 Rq = np.moveaxis(quaternion_to_rotation(q[:, jt.iq + 3 : jt.iq + 7]), 0, -1)  # (3, 3, N)
                 R[jt.index] = np.einsum("ijn,jkn->ikn", Rb, Rq)
@@ -176,6 +198,13 @@ def segment_distance(p1: np.ndarray, d1: np.ndarray, p2: np.ndarray, d2: np.ndar
 def segment_distance_T(p1: np.ndarray, d1: np.ndarray, p2: np.ndarray, d2: np.ndarray) -> np.ndarray:
     """:func:`segment_distance` with the coordinate axis first, arrays (3, ...) (contiguous
     component rows: the fast layout). Ericson's closest points, zero-length segments included."""
+    vx, vy, vz, _, _ = segment_closest_T(p1, d1, p2, d2)
+    return np.sqrt(vx * vx + vy * vy + vz * vz)
+
+
+def segment_closest_T(p1: np.ndarray, d1: np.ndarray, p2: np.ndarray, d2: np.ndarray):
+    """Closest points of segments p1 + s d1 and p2 + t d2, arrays (3, ...): the components of
+    (p1 + s d1) - (p2 + t d2) and s, t in [0, 1]."""
     rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
     ax, ay, az = d1[0], d1[1], d1[2]
     bx, by, bz = d2[0], d2[1], d2[2]
@@ -200,7 +229,7 @@ def segment_distance_T(p1: np.ndarray, d1: np.ndarray, p2: np.ndarray, d2: np.nd
     vx = rx + ax * s - bx * t
     vy = ry + ay * s - by * t
     vz = rz + az * s - bz * t
-    return np.sqrt(vx * vx + vy * vy + vz * vz)
+    return vx, vy, vz, s, t
 
 
 # ------------------------------------------------------------------------------ cylinders
@@ -284,11 +313,9 @@ class CollisionChecker:
         self.kin = kinematics or TreeKinematics(model)
         self.cyl = cylinder_set(model, gmodel)
         self._gdata = geometry_data(gmodel)  # Coal through Pinocchio: the computeDistances code path
-        r = self.cyl.radius
-        inner = np.minimum(r, self.cyl.half_length)
-        self._inner_radius = inner
-        self._inner_half = self.cyl.half_length - inner
         self._sphere = self.cyl.half_length + self.cyl.radius  # radius of the ball around each cylinder
+        self._inner_radius = np.minimum(self.cyl.radius, self.cyl.half_length)
+        self._inner_half = self.cyl.half_length - self._inner_radius
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World rotations (N, G, 3, 3) and centres (N, G, 3) of the cylinders."""
@@ -316,9 +343,13 @@ class CollisionChecker:
         """
         c = self.cyl
         Rj, tj = self.kin.components(q)  # (nj, 3, 3, N), (nj, 3, N)
-        Rg = Rj[c.joint]  # (G, 3, 3, N)
-        axis = np.einsum("gijn,gj->ign", Rg, c.R_local[:, :, 2])  # (3, G, N)
-        cen = np.einsum("gijn,gj->ign", Rg, c.t_local) + np.swapaxes(tj[c.joint], 0, 1)
+        J, z, tl = c.joint, c.R_local[:, :, 2], c.t_local
+        axis = np.empty((3, J.size, Rj.shape[-1]))  # (3, G, N) world axis and centre of each cylinder
+        cen = np.empty_like(axis)
+        for i in range(3):
+            Ri = Rj[J, i]  # (G, 3, N)
+            axis[i] = Ri[:, 0] * z[:, 0, None] + Ri[:, 1] * z[:, 1, None] + Ri[:, 2] * z[:, 2, None]
+            cen[i] = Ri[:, 0] * tl[:, 0, None] + Ri[:, 1] * tl[:, 1, None] + Ri[:, 2] * tl[:, 2, None] + tj[J, i]
         h = c.half_length[None, :, None]
         n = cen.shape[-1]
         start = np.ascontiguousarray(cen - h * axis).reshape(3, -1)  # (3, G * N): flat gathers
@@ -331,16 +362,15 @@ class CollisionChecker:
                 raise ValueError(f"pair mask of shape {pairs.shape}, expected {(n, c.n_pairs)}")
             return self._masked_distances(Rj, tj, cen.reshape(3, -1), start, d, axis, pairs, exact, tight)
         reach = self.safety + GJK_BAND + (tight if exact == "margin" else 10.0)
-        lower = np.empty((n, c.n_pairs))
-        upper = np.empty((n, c.n_pairs))
+        lower = np.empty((c.n_pairs, n))  # (P, N) storage, returned as (N, P) views
+        upper = np.empty((c.n_pairs, n))
         G = c.radius.size
         cen3, start3, d3, axis3 = cen, start.reshape(3, G, n), d.reshape(3, G, n), axis.reshape(3, G, n)
         for i0 in range(0, n, CHUNK):
             i1 = min(n, i0 + CHUNK)
             part = [np.ascontiguousarray(x[:, :, i0:i1]) for x in (cen3, start3, d3, axis3)]
-            lo, up = self._dense_bounds(*part, reach)
-            lower[i0:i1] = lo.T
-            upper[i0:i1] = up.T
+            lower[:, i0:i1], upper[:, i0:i1] = self._dense_bounds(*part, reach)
+        lower, upper = lower.T, upper.T
         exact_mask = np.zeros(lower.shape, dtype=bool)
         if exact == "margin":
             # GJK's cylinder distance is within ~1e-6 m of the true one: within GJK_BAND of the
@@ -349,29 +379,33 @@ class CollisionChecker:
         else:
             ask = np.ones(lower.shape, dtype=bool)
         calls = 0
-        if np.any(ask):
-            rows = np.unique(np.nonzero(ask)[0])
-            for n in rows:
-                R, t = self._full_placements(np.moveaxis(Rj[..., n : n + 1], -1, 1), np.moveaxis(tj[..., n : n + 1], -1, 1))
-                for k in np.nonzero(ask[n])[0]:
-                    dk = self._coal_distance(R[0], t[0], int(k))
-                    lower[n, k] = upper[n, k] = dk
-                    exact_mask[n, k] = True
-                    calls += 1
+        for row, k in zip(*np.nonzero(ask)):
+            lower[row, k] = upper[row, k] = self._coal_distance(Rj, tj, int(row), int(k))
+            exact_mask[row, k] = True
+            calls += 1
         close = np.where(exact_mask, lower < self.safety, upper < self.safety - GJK_BAND)
         return PairDistances(lower, upper, exact_mask, close, calls)
+
+    def _sphere_bound(self, cen32: np.ndarray, ia, ib, ga, gb) -> np.ndarray:
+        """|c_a - c_b| - (h_a + r_a) - (h_b + r_b) - SPHERE_TOL (m, float64), a lower bound of
+        the distance of cylinders ``ga`` and ``gb``, from their centres: columns ``ia``, ``ib``
+        of ``cen32`` (3, ...), float32 (half the memory traffic of the largest arrays of the
+        route; its rounding, < 1e-6 m for coordinates of a few metres, is inside SPHERE_TOL)."""
+        dc = np.take(cen32, ia, axis=1) - np.take(cen32, ib, axis=1)
+        r = np.sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]).astype(float)
+        sph = self._sphere[ga] + self._sphere[gb] + SPHERE_TOL
+        return r - (sph[:, None] if r.ndim == 2 else sph)
 
     def _dense_bounds(self, cen, start, d, axis, reach: float) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds (P, n) of every pair's distance for n configurations (arrays
         (3, G, n)): the sphere bound |c_a - c_b| - (h_a + r_a) - (h_b + r_b) first, the capsule
-        bound where that is below ``reach``, the inner-capsule upper bound where the lower
-        bound is within the GJK band of the safety distance (inf elsewhere)."""
+        bound where that is below ``reach`` (:meth:`_capsule_bounds`, with the upper bound
+        near the margin; inf elsewhere)."""
         c = self.cyl
         a, b = c.first, c.second
         n = cen.shape[-1]
         # np.take is several times faster than fancy indexing here
-        dc = np.take(cen, a, axis=1) - np.take(cen, b, axis=1)
-        lower = np.sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]) - (self._sphere[a] + self._sphere[b])[:, None]
+        lower = self._sphere_bound(cen.astype(np.float32), a, b, a, b)
         upper = np.full_like(lower, np.inf)
         cand = lower < reach
         if np.any(cand):
@@ -379,18 +413,46 @@ class CollisionChecker:
             p_idx, n_idx = np.nonzero(cand)
             pa, pb = a[p_idx], b[p_idx]
             fa, fb = pa * n + n_idx, pb * n + n_idx
-            lo = segment_distance_T(np.take(start, fa, axis=1), np.take(d, fa, axis=1), np.take(start, fb, axis=1),
-                                    np.take(d, fb, axis=1)) - c.radius[pa] - c.radius[pb]
-            lower[p_idx, n_idx] = lo
-            near = lo < self.safety + GJK_BAND
-            p2, n2 = p_idx[near], n_idx[near]
-            qa, qb = a[p2], b[p2]
-            ga, gb = qa * n + n2, qb * n + n2
-            IA, IB = self._inner_half[qa], self._inner_half[qb]
-            A, B = np.take(cen, ga, axis=1), np.take(cen, gb, axis=1)
-            UA, UB = np.take(axis, ga, axis=1), np.take(axis, gb, axis=1)
-            upper[p2, n2] = segment_distance_T(A - IA * UA, 2 * IA * UA, B - IB * UB, 2 * IB * UB) - self._inner_radius[qa] - self._inner_radius[qb]
+            lower[p_idx, n_idx], upper[p_idx, n_idx] = self._capsule_bounds(start, d, axis, fa, fb, pa, pb)
         return lower, upper
+
+    def _capsule_bounds(self, start, d, axis, fa, fb, ga, gb) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the distance of cylinders ``ga``, ``gb`` (flat entries; columns ``fa``,
+        ``fb`` of the axis segments start + t d and unit ``axis``, (3, ...)): lower, the
+        distance of the capsules around them (closest points x, y of the axes, |x - y| - r_a -
+        r_b); upper, where lower is below the safety distance + the GJK band (inf elsewhere),
+        the distance of two points of the cylinders: x and y moved by their radius towards each
+        other across their axes, by at most their radius (points of the cylinders' cross-section
+        discs), or the distance of the capsules inside the cylinders if smaller. Where both
+        closest points are inside the segments the two bounds are equal, the exact distance (0
+        for overlapping cylinders, whose Coal distance is a penetration < 0)."""
+        c = self.cyl
+        vx, vy, vz, s, t = segment_closest_T(np.take(start, fa, axis=1), np.take(d, fa, axis=1), np.take(start, fb, axis=1),
+                                              np.take(d, fb, axis=1))
+        ra, rb = c.radius[ga], c.radius[gb]
+        lo = np.sqrt(vx * vx + vy * vy + vz * vz) - ra - rb
+        up = np.full_like(lo, np.inf)
+        near = np.nonzero(lo < self.safety + GJK_BAND)[0]
+        if near.size:
+            v = np.stack([vx[near], vy[near], vz[near]])  # x - y
+            w = v.copy()
+            for u, r in ((np.take(axis, fa[near], axis=1), ra[near]), (np.take(axis, fb[near], axis=1), rb[near])):
+                perp = v - (v * u).sum(axis=0) * u  # the part of x - y across this axis
+                norm = np.sqrt((perp * perp).sum(axis=0))
+                # within the cross-section disc: as far as r, no farther than across the axis
+                w -= np.minimum(r, norm) * perp / np.where(norm > 1e-12, norm, np.inf)
+            inside = (s[near] > 0.0) & (s[near] < 1.0) & (t[near] > 0.0) & (t[near] < 1.0)
+            # inside: exact, and overlapping cylinders (Coal then gives a penetration, < 0)
+            up[near] = np.where(inside, np.maximum(lo[near], 0.0), np.sqrt((w * w).sum(axis=0)))
+            # the distance of the capsules inside the cylinders (radius min(r, L/2), axis
+            # shortened by that at each end) is an upper bound too, the better one end-on
+            ia, ib = self._inner_half[ga[near]], self._inner_half[gb[near]]
+            ua, ub = np.take(axis, fa[near], axis=1), np.take(axis, fb[near], axis=1)
+            ca = np.take(start, fa[near], axis=1) + np.take(d, fa[near], axis=1) * 0.5
+            cb = np.take(start, fb[near], axis=1) + np.take(d, fb[near], axis=1) * 0.5
+            inner = segment_distance_T(ca - ia * ua, 2 * ia * ua, cb - ib * ub, 2 * ib * ub)
+            up[near] = np.minimum(up[near], inner - self._inner_radius[ga[near]] - self._inner_radius[gb[near]])
+        return lo, up
 
     def _masked_distances(self, Rj, tj, cen, start, d, axis, pairs: np.ndarray, exact: str, tight: float) -> PairDistances:
         """:meth:`distances` of the entries ``pairs`` (N, P) only, computed on the flat list of
@@ -400,34 +462,19 @@ class CollisionChecker:
         en, ep = np.nonzero(pairs)
         a, b = c.first[ep], c.second[ep]
         fa, fb = a * n + en, b * n + en
-        dc = np.take(cen, fa, axis=1) - np.take(cen, fb, axis=1)
-        lo = np.sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]) - (self._sphere[a] + self._sphere[b])
+        lo = self._sphere_bound(cen.astype(np.float32), fa, fb, a, b)
         up = np.full_like(lo, np.inf)
         cand = np.nonzero(lo < self.safety + GJK_BAND + (tight if exact == "margin" else 10.0))[0]
         if cand.size:
-            ga, gb = fa[cand], fb[cand]
-            lo[cand] = segment_distance_T(np.take(start, ga, axis=1), np.take(d, ga, axis=1), np.take(start, gb, axis=1),
-                                          np.take(d, gb, axis=1)) - c.radius[a[cand]] - c.radius[b[cand]]
-            near = cand[lo[cand] < self.safety + GJK_BAND]
-            qa, qb = a[near], b[near]
-            ga, gb = fa[near], fb[near]
-            IA, IB = self._inner_half[qa], self._inner_half[qb]
-            A, B = np.take(cen, ga, axis=1), np.take(cen, gb, axis=1)
-            UA, UB = np.take(axis, ga, axis=1), np.take(axis, gb, axis=1)
-            up[near] = segment_distance_T(A - IA * UA, 2 * IA * UA, B - IB * UB, 2 * IB * UB) - self._inner_radius[qa] - self._inner_radius[qb]
+            lo[cand], up[cand] = self._capsule_bounds(start, d, axis, fa[cand], fb[cand], a[cand], b[cand])
         if exact == "margin":
             ask = (lo < self.safety + GJK_BAND) & (up >= self.safety - GJK_BAND)
         else:
             ask = np.ones(lo.shape, dtype=bool)
         ex = np.zeros(lo.shape, dtype=bool)
         calls = 0
-        last_row, R, t = -1, None, None
-        for e in np.nonzero(ask)[0]:  # row-major entries: one placement per row
-            row = int(en[e])
-            if row != last_row:
-                R, t = self._full_placements(np.moveaxis(Rj[..., row : row + 1], -1, 1), np.moveaxis(tj[..., row : row + 1], -1, 1))
-                last_row = row
-            lo[e] = up[e] = self._coal_distance(R[0], t[0], int(ep[e]))
+        for e in np.nonzero(ask)[0]:
+            lo[e] = up[e] = self._coal_distance(Rj, tj, int(en[e]), int(ep[e]))
             ex[e] = True
             calls += 1
         close = np.where(ex, lo < self.safety, up < self.safety - GJK_BAND)
@@ -442,12 +489,14 @@ class CollisionChecker:
         G = c.radius.size
         return PairDistances(lower, upper, exact_mask, close_mask, calls, start.reshape(3, G, n), d.reshape(3, G, n))
 
-    def _coal_distance(self, R: np.ndarray, t: np.ndarray, k: int) -> float:
-        """Coal's distance of pair k, by ``pin.computeDistance`` (the same code, shapes and
-        request as ``pin.computeDistances``) with the placements computed here."""
-        ga, gb = int(self.cyl.first[k]), int(self.cyl.second[k])
-        self._gdata.oMg[ga] = pin.SE3(R[ga], t[ga])
-        self._gdata.oMg[gb] = pin.SE3(R[gb], t[gb])
+    def _coal_distance(self, Rj: np.ndarray, tj: np.ndarray, row: int, k: int) -> float:
+        """Coal's distance of pair k at configuration ``row`` of the joint placements Rj, tj
+        (:meth:`TreeKinematics.components`), by ``pin.computeDistance`` (the same code, shapes
+        and request as ``pin.computeDistances``)."""
+        c = self.cyl
+        for g in (int(c.first[k]), int(c.second[k])):
+            Rp = Rj[c.joint[g], :, :, row]
+            self._gdata.oMg[g] = pin.SE3(Rp @ c.R_local[g], Rp @ c.t_local[g] + tj[c.joint[g], :, row])
         return float(pin.computeDistance(self.gmodel, self._gdata, k).min_distance)
 
     def pair_names(self, close_row: np.ndarray) -> list[tuple[str, str]]:

@@ -13,24 +13,34 @@ speed bound of S_i, v_p of the platform centre, Omega of the platform's angular 
 * |S_i - axis_i| (type I) and rho_i = |S_i - F_i| (the s2-s7 angle, see
   :mod:`sixplusthree.model.feasibility`) are 1-Lipschitz in S_i: rate <= v_S; z rate <= v_p;
 * over a stretch of length s, a_i >= a_i - v_S s and rho_i stays in [rho - v_S s, rho + v_S s],
-  which bounds sin(psi_i) from below; then the plane of the five-bar turns at <= v_S / a_i, link
-  i2 at <= v_S / (l2 sin psi), link i3 at <= v_S / (l3 sin psi) (planar 2R inverse), and with a
-  parallelogram five-bar links i6, i5 turn as links i3, i2;
+  which bounds sin(psi_i) from below; then the plane of the five-bar turns at <= w1 = v_S / a_i,
+  link i2 in the plane at <= w2 = v_S / (l2 sin psi), link i3 at <= w3 = v_S / (l3 sin psi)
+  (planar 2R inverse), and with a parallelogram five-bar links i6, i5 turn as links i3, i2.
+  The plane's turn (about e_i1, an axis in the plane) and a link's turn in the plane (about
+  the plane's normal) are orthogonal, and they share S_i's velocity (its azimuthal part turns
+  the plane, its in-plane part the links), so link i3 turns at most at max(w1, w3), link i2
+  at max(w1, w2);
 * the spherical-joint angle changes at <= (rate of link i3's direction) + Omega;
 * every point of a cylinder axis moves at <= v_anchor + omega_body x (its distance to the body's
-  anchor) (:class:`sixplusthree.model.collision.AnchorBounds`: links i2, i6 turn about F_i at
-  the plane rate + their in-plane rate, link i3 moves with S_i and turns like link i6, link i5
-  hangs at H_i on link i6 and turns like link i2, the platform side moves with p and Omega), so
-  each pair's distance changes at <= the sum of the two speeds; the pair's slack uses its lower
-  bound (capsules), or Coal's distance minus the GJK band.
+  anchor) (:class:`sixplusthree.model.collision.AnchorBounds`: links i2, i6 turn about F_i,
+  link i3 moves with S_i, link i5 hangs at H_i on link i6, the platform side moves with p and
+  Omega), and a pair's distance changes at most at the two points' relative speed, bounded in
+  the frame that suits the pair (:func:`speed_tables`: the world, the platform, or the leg's
+  plane); the pair's slack uses its lower bound (capsules), or Coal's distance minus the GJK
+  band. Links i3 are also cut into pieces, each with its own slack and reach.
+
+Beyond the stretch s1 over which the kinematic margins prove the limits, the rate bounds still
+hold at the grid points the march has found feasible, up to half a step between them
+(:func:`_link_rates`), which is where a pair's proof is used: a pair's verdict only matters at
+a grid point reached through feasible ones.
 
 Where a margin is small the refined march steps one grid point at a time. With collisions it
 also proves collision pairs one by one (:class:`_PairProofs`): a pair evaluated at a feasible
-grid point stays clear over its slack / (its two cylinders' speed bounds), inside the stretch
-s1 where the kinematic limits (and so the link rate bounds) are proven; until that proof runs
-out the pair is not evaluated again on that ray. A step then evaluates the kinematic limits and
-only the pairs without a proof, so the verdicts are those of evaluating every pair. Both
-marches are vectorised over the rays.
+grid point stays clear over its slack / its rate bound; until that proof runs out the pair is
+not evaluated again on that ray. A step evaluates the kinematic limits first, then only the
+pairs whose proofs end before the jump the kinematic margins allow, so the verdicts are those
+of evaluating every pair. Both marches are vectorised over the rays; tested equal to the
+plain march, and the bounds against sampled distances (``tests/test_march_bounds.py``).
 """
 
 from __future__ import annotations
@@ -46,10 +56,10 @@ from ..model.feasibility import FeasibilityChecker, FeasibilityResult
 
 COOLDOWN = 4
 #: pair proofs: the stretch c = PROOF_FRACTION x s1 (tight rates), then for the pairs proven
-#: over all of it the longer stretches c x PROOF_EXTENSIONS (``pair_clearance``); measured on
-#: slabs of both paper-resolution workspaces (fewest evaluations x cost)
+#: over all of it the longer stretch c x PROOF_EXTENSION (``pair_clearance``); chosen on slabs
+#: of both paper-resolution workspaces (fewest evaluations x cost)
 PROOF_FRACTION = 0.25
-PROOF_EXTENSIONS = (4.0,)
+PROOF_EXTENSION = 4.0
 PoseFunction = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
@@ -174,11 +184,15 @@ def speed_tables(checker: FeasibilityChecker, rates: RayRates, w1, w2, w3, piece
     om = rates.omega[:, None] * np.ones(3)
     vp = rates.v_p[:, None] * np.ones(3)
     # kinds: link1, link2, link6, link3, link5, platform, fixed to the base; frames as FRAMES
-    A = np.stack([np.stack([z, z, z, vS, h * (w1 + w3), vp, z], axis=1),
+    # the plane's turn (about e_i1, in the plane) and a link's turn in the plane (about its
+    # normal) are orthogonal and share S_i's speed (azimuthal / in-plane parts), so a link
+    # turns at most at max(w1, w_link), not the sum (module docstring)
+    o2, o3 = np.maximum(w1, w2), np.maximum(w1, w3)
+    A = np.stack([np.stack([z, z, z, vS, h * o3, vp, z], axis=1),
                   np.stack([inf, inf, inf, z, inf, z, inf], axis=1),
                   np.stack([z, z, z, vS, h * w3, inf, inf], axis=1)])
-    B = np.stack([np.stack([w1, w1 + w2, w1 + w3, w1 + w3, w1 + w2, om, z], axis=1),
-                  np.stack([z, z, z, w1 + w3 + om, z, z, z], axis=1),
+    B = np.stack([np.stack([w1, o2, o3, o3, o2, om, z], axis=1),
+                  np.stack([z, z, z, o3 + om, z, z, z], axis=1),
                   np.stack([z, w2, w3, w3, w2, z, z], axis=1)])
     k = np.where(an.kind < 0, _FIXED, an.kind)
     i = np.where(an.leg < 0, 0, an.leg)
@@ -256,7 +270,7 @@ def _piece_slack(checker: FeasibilityChecker, dist, pos: np.ndarray, cut: np.nda
 
 def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: FeasibilityResult, rates: RayRates, rows: np.ndarray,
                    cols: np.ndarray, dist, pos: np.ndarray, step: float, need: np.ndarray | None = None,
-                   fraction: float | None = None, extensions=None) -> np.ndarray:
+                   fraction: float | None = None, extension: float | None = None) -> np.ndarray:
     """Stretch (units of s) over which pair ``cols`` of feasible pose ``rows`` (flat entries;
     ``dist.rows(pos)`` are their distances) provably stays clear of the safety distance.
 
@@ -265,33 +279,29 @@ def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: Feasibi
     stretch: short, so tight rates); where that proves less than ``need`` (units of s; default
     c), the cylinder with the larger reach is cut into pieces, each with its own slack and its
     own (smaller) reach: the pair is clear while every piece is. Entries proven over all of c
-    (pairs far from the margin) then try the longer stretches c x ``extensions`` (looser rates
+    (pairs far from the margin) then try the longer stretch c x ``extension`` (looser rates
     but a larger slack), so they need not be evaluated again soon."""
     fraction = PROOF_FRACTION if fraction is None else fraction
-    extensions = PROOF_EXTENSIONS if extensions is None else extensions
+    extension = PROOF_EXTENSION if extension is None else extension
     s1 = _kinematic_stretch(checker, res, rates)
     lower, exact = dist.lower[pos, cols], dist.exact[pos, cols]
     slack = np.maximum(pair_slack(checker, lower, exact), 0.0)
-    w = _link_rates(checker, res, rates, s1 * fraction, step)
+    parts = speed_tables(checker, rates, *_link_rates(checker, res, rates, s1 * fraction, step), pieces=True)
     c = s1[rows] * fraction
-    best = np.minimum(c, slack / np.maximum(pair_rates(frames, speed_tables(checker, rates, *w), rows, cols), 1e-300))
+    best = np.minimum(c, slack / np.maximum(pair_rates(frames, parts[0] + parts[1] * checker.anchors.reach, rows, cols), 1e-300))
     want = c if need is None else np.minimum(need, c)
     e = np.nonzero((best < want) & np.isfinite(lower) & frames.cut_link3[cols])[0] if dist.start is not None else np.zeros(0, int)
     if e.size:
         ga, gb = frames.first[cols[e]], frames.second[cols[e]]
         cut = frames.cut_first[cols[e]]
         ps = np.maximum(_piece_slack(checker, dist, pos[e], np.where(cut, ga, gb), np.where(cut, gb, ga)), 0.0)  # (N_PIECES, E)
-        pr = _piece_rates(frames, checker, speed_tables(checker, rates, *w, pieces=True), rows[e], cols[e])
+        pr = _piece_rates(frames, checker, parts, rows[e], cols[e])
         best[e] = np.maximum(best[e], np.minimum(c[e], (ps / np.maximum(pr, 1e-300)).min(axis=0)))
-    for x in extensions:
-        e = np.nonzero(best >= c * (1.0 - 1e-9))[0]
-        if not e.size:
-            break
-        cx = s1 * (fraction * x)
+    e = np.nonzero(best >= c * (1.0 - 1e-9))[0]
+    if e.size and extension > 1.0:
+        cx = s1 * (fraction * extension)
         tab = speed_tables(checker, rates, *_link_rates(checker, res, rates, cx, step))
-        ext = np.minimum(cx[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e]), 1e-300))
-        best[e] = np.maximum(best[e], ext)
-        c = np.where(np.isin(np.arange(c.size), e), cx[rows], c)
+        best[e] = np.maximum(best[e], np.minimum(cx[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e]), 1e-300)))
     return best
 
 
@@ -307,7 +317,7 @@ def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: Ra
 
     def bound(s):
         w1, w2, w3 = _link_rates(checker, res, rates, s)
-        return ((lim.spherical_range - legs.spherical) / (w1 + w3 + rates.omega[:, None])).min(axis=1)
+        return ((lim.spherical_range - legs.spherical) / (np.maximum(w1, w3) + rates.omega[:, None])).min(axis=1)
 
     # bound(s) is the stretch proven safe when the bounds hold over s; it decreases with s, so
     # s = min(s1, bound(s1)) is valid (bound(s) >= bound(s1) >= s); then try longer stretches
