@@ -60,6 +60,9 @@ COOLDOWN = 4
 #: of both paper-resolution workspaces (fewest evaluations x cost)
 PROOF_FRACTION = 0.25
 PROOF_EXTENSION = 4.0
+#: rays marched together by one worker: their (rays x pairs) arrays stay small enough for the
+#: CPU caches (2000 rays: 8 % faster than 4000 at paper resolution, 360-ray layers and torsions)
+RAYS_PER_CHUNK = 2000
 PoseFunction = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 

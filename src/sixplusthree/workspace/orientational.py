@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..geometry import REFERENCE_POSITION
 from ..orientation import tilt_torsion_matrix
-from .march import RayRates, march
+from .march import RAYS_PER_CHUNK, RayRates, march
 from .parallel import map_chunks
 
 COUNTERPART_THRESHOLD = 0.05  # |signed Hadamard closeness| below this counts as type II singular
@@ -249,7 +249,7 @@ def compute(robot, options: OrientationalOptions = OrientationalOptions(), progr
     sigma = sigma - sigma[int(np.argmin(np.abs(sigma)))]
     sigma = np.sort(np.mod(sigma + np.pi, 2 * np.pi) - np.pi)
     phi = np.arange(n) * step
-    per_chunk = max(1, int(np.ceil(4000 / n)))
+    per_chunk = max(1, int(np.ceil(RAYS_PER_CHUNK / n)))
     chunks = [np.arange(i, min(n, i + per_chunk)) for i in range(0, n, per_chunk)]
     payloads = [(sigma[c], phi, step, options.position_m, beta, options) for c in chunks]
     outs = map_chunks(robot, options.checker_kwargs(), _torsion_chunk, payloads, options.jobs, progress, "torsions", checker)

@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..errors import ParameterError
-from .march import RayRates, march
+from .march import RAYS_PER_CHUNK, RayRates, march
 from .parallel import map_chunks
 
 CONVEX_TOL_STEPS = 2.0
@@ -265,7 +265,7 @@ def compute(robot, options: TranslationalOptions = TranslationalOptions(), progr
     # layers below the lowest feasible centre: their rays fail at d_p = 0
     lo = int(round((h_start or 0.0) / options.step_m))
     todo = np.arange(lo, L)
-    per_chunk = max(1, int(np.ceil(4000 / max(n_t, 1))))
+    per_chunk = max(1, int(np.ceil(RAYS_PER_CHUNK / max(n_t, 1))))
     chunks = [todo[i : i + per_chunk] for i in range(0, todo.size, per_chunk)]
     payloads = [(hs[c], theta, beta, options) for c in chunks]
     outs = map_chunks(robot, options.checker_kwargs(), _layer_chunk, payloads, options.jobs, progress, "layers", checker)
