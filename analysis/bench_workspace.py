@@ -6,7 +6,9 @@ Run: .venv/bin/python analysis/bench_workspace.py [--params paper_workspace] [--
 In one run, on the same random tree configurations (medians over ``--repeat`` runs):
 
 * collision verdict per configuration: the fast route (``CollisionChecker.distances``: numpy
-  capsule bounds for all pairs of all configurations, Coal only near the margin) against plain
+  capsule bounds for all pairs of all configurations, Coal only near the margin; timed with
+  glibc's default allocator and with ``sixplusthree.memory.keep_freed_memory()``, which the
+  command line and the study workers set) against plain
   all-pairs Coal (``pin.computeDistances`` with preallocated Data/GeometryData, one call per
   configuration) and ``pin.computeCollisions`` (preallocated, margin set, stop at first = False);
   the ratio plain / fast is the issue's goal (>= 10x);
@@ -137,6 +139,13 @@ def main() -> None:
             pin.computeCollisions(robot.model, data, cm, gdata, q[k], False)
 
     fast = lambda: ch.collisions.distances(q)  # noqa: E731
+    # the fast route allocates and frees about 35 MB per call: first with glibc's defaults (it
+    # returns those blocks to the kernel, so every call page-faults them in again), then with
+    # sixplusthree.memory.keep_freed_memory(), the setting of the command line and the workers
+    t_fast_default = median_time(fast, args.repeat) / len(q) * 1e6
+    from sixplusthree.memory import keep_freed_memory
+
+    out["keep_freed_memory"] = keep_freed_memory()
     t_fast = median_time(fast, args.repeat) / len(q) * 1e6
     t_dist = median_time(plain_distances, max(1, args.repeat // 2)) / len(q) * 1e6
     t_coll = median_time(plain_collisions, max(1, args.repeat // 2)) / len(q) * 1e6
@@ -148,6 +157,8 @@ def main() -> None:
     out.update({
         "pairs": int(ch.collisions.cyl.n_pairs),
         "fast_route_us_per_configuration": t_fast,
+        "fast_route_default_allocator_us_per_configuration": t_fast_default,
+        "ratio_computeDistances_over_fast_default_allocator": t_dist / t_fast_default,
         "computeDistances_all_pairs_us_per_configuration": t_dist,
         "computeCollisions_all_pairs_us_per_configuration": t_coll,
         "ratio_computeDistances_over_fast": t_dist / t_fast,

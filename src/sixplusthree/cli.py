@@ -59,6 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from .memory import keep_freed_memory
+
+    keep_freed_memory()  # the batch studies reuse their freed arrays (sixplusthree.memory)
     parser = build_parser()
     args = parser.parse_args(argv)
     with warnings.catch_warnings():

@@ -313,7 +313,7 @@ class CollisionChecker:
         self.kin = kinematics or TreeKinematics(model)
         self.cyl = cylinder_set(model, gmodel)
         self._gdata = geometry_data(gmodel)  # Coal through Pinocchio: the computeDistances code path
-        self._sphere = self.cyl.half_length + self.cyl.radius  # radius of the ball around each cylinder
+        self._sphere = np.hypot(self.cyl.half_length, self.cyl.radius)  # radius of the ball around each cylinder
         self._inner_radius = np.minimum(self.cyl.radius, self.cyl.half_length)
         self._inner_half = self.cyl.half_length - self._inner_radius
 
@@ -362,59 +362,62 @@ class CollisionChecker:
                 raise ValueError(f"pair mask of shape {pairs.shape}, expected {(n, c.n_pairs)}")
             return self._masked_distances(Rj, tj, cen.reshape(3, -1), start, d, axis, pairs, exact, tight)
         reach = self.safety + GJK_BAND + (tight if exact == "margin" else 10.0)
-        lower = np.empty((c.n_pairs, n))  # (P, N) storage, returned as (N, P) views
+        # (P, N) storage (contiguous per pair), returned as (N, P) views
+        lower = np.empty((c.n_pairs, n))
         upper = np.empty((c.n_pairs, n))
+        exact_mask = np.zeros((c.n_pairs, n), dtype=bool)
         G = c.radius.size
         cen3, start3, d3, axis3 = cen, start.reshape(3, G, n), d.reshape(3, G, n), axis.reshape(3, G, n)
+        calls = 0
         for i0 in range(0, n, CHUNK):
             i1 = min(n, i0 + CHUNK)
-            part = [np.ascontiguousarray(x[:, :, i0:i1]) for x in (cen3, start3, d3, axis3)]
-            lower[:, i0:i1], upper[:, i0:i1] = self._dense_bounds(*part, reach)
-        lower, upper = lower.T, upper.T
-        exact_mask = np.zeros(lower.shape, dtype=bool)
-        if exact == "margin":
-            # GJK's cylinder distance is within ~1e-6 m of the true one: within GJK_BAND of the
-            # safety distance the bounds cannot tell Coal's verdict, so Coal decides
-            ask = (lower < self.safety + GJK_BAND) & (upper >= self.safety - GJK_BAND)
-        else:
-            ask = np.ones(lower.shape, dtype=bool)
-        calls = 0
-        for row, k in zip(*np.nonzero(ask)):
-            lower[row, k] = upper[row, k] = self._coal_distance(Rj, tj, int(row), int(k))
-            exact_mask[row, k] = True
-            calls += 1
+            part = [np.ascontiguousarray(x[:, :, i0:i1]) for x in (cen3, start3, d3, axis3)] if (i0, i1) != (0, n) else (cen3, start3, d3, axis3)
+            lo, up = lower[:, i0:i1], upper[:, i0:i1]
+            self._dense_bounds(*part, reach, lo, up)
+            if exact == "margin":
+                # GJK's cylinder distance is within ~1e-6 m of the true one: within GJK_BAND of
+                # the safety distance the bounds cannot tell Coal's verdict, so Coal decides
+                ask = (lo < self.safety + GJK_BAND) & (up >= self.safety - GJK_BAND)
+            else:
+                ask = np.ones(lo.shape, dtype=bool)
+            for k, col in zip(*np.nonzero(ask)):
+                lo[k, col] = up[k, col] = self._coal_distance(Rj, tj, i0 + int(col), int(k))
+                calls += 1
+            exact_mask[:, i0:i1] = ask
         close = np.where(exact_mask, lower < self.safety, upper < self.safety - GJK_BAND)
-        return PairDistances(lower, upper, exact_mask, close, calls)
+        return PairDistances(lower.T, upper.T, exact_mask.T, close.T, calls)
 
-    def _sphere_bound(self, cen32: np.ndarray, ia, ib, ga, gb) -> np.ndarray:
-        """|c_a - c_b| - (h_a + r_a) - (h_b + r_b) - SPHERE_TOL (m, float64), a lower bound of
+    def _sphere_bound(self, cen32: np.ndarray, ia, ib, ga, gb, out: np.ndarray | None = None) -> np.ndarray:
+        """|c_a - c_b| - R_a - R_b - SPHERE_TOL (m, float64; R = sqrt(h^2 + r^2), the radius of
+        the ball around a cylinder of half length h and radius r), a lower bound of
         the distance of cylinders ``ga`` and ``gb``, from their centres: columns ``ia``, ``ib``
         of ``cen32`` (3, ...), float32 (half the memory traffic of the largest arrays of the
         route; its rounding, < 1e-6 m for coordinates of a few metres, is inside SPHERE_TOL)."""
         dc = np.take(cen32, ia, axis=1) - np.take(cen32, ib, axis=1)
         r = np.sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]).astype(float)
         sph = self._sphere[ga] + self._sphere[gb] + SPHERE_TOL
-        return r - (sph[:, None] if r.ndim == 2 else sph)
+        return np.subtract(r, sph[:, None] if r.ndim == 2 else sph, out=out)
 
-    def _dense_bounds(self, cen, start, d, axis, reach: float) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper bounds (P, n) of every pair's distance for n configurations (arrays
-        (3, G, n)): the sphere bound |c_a - c_b| - (h_a + r_a) - (h_b + r_b) first, the capsule
+    def _dense_bounds(self, cen, start, d, axis, reach: float, lower: np.ndarray, upper: np.ndarray) -> None:
+        """Lower and upper bounds, written into ``lower``, ``upper`` (P, n), of every pair's
+        distance for n configurations (arrays
+        (3, G, n)): the sphere bound (:meth:`_sphere_bound`) first, the capsule
         bound where that is below ``reach`` (:meth:`_capsule_bounds`, with the upper bound
         near the margin; inf elsewhere)."""
         c = self.cyl
         a, b = c.first, c.second
         n = cen.shape[-1]
         # np.take is several times faster than fancy indexing here
-        lower = self._sphere_bound(cen.astype(np.float32), a, b, a, b)
-        upper = np.full_like(lower, np.inf)
+        self._sphere_bound(cen.astype(np.float32), a, b, a, b, out=lower)
+        upper.fill(np.inf)
         cand = lower < reach
         if np.any(cand):
             cen, start, d, axis = (x.reshape(3, -1) for x in (cen, start, d, axis))
-            p_idx, n_idx = np.nonzero(cand)
+            flat = np.flatnonzero(cand)
+            p_idx = flat // n
+            n_idx = flat - p_idx * n
             pa, pb = a[p_idx], b[p_idx]
-            fa, fb = pa * n + n_idx, pb * n + n_idx
-            lower[p_idx, n_idx], upper[p_idx, n_idx] = self._capsule_bounds(start, d, axis, fa, fb, pa, pb)
-        return lower, upper
+            lower[p_idx, n_idx], upper[p_idx, n_idx] = self._capsule_bounds(start, d, axis, pa * n + n_idx, pb * n + n_idx, pa, pb)
 
     def _capsule_bounds(self, start, d, axis, fa, fb, ga, gb) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of the distance of cylinders ``ga``, ``gb`` (flat entries; columns ``fa``,

@@ -56,6 +56,9 @@ def plan(base: dict, assignments: list[dict], metrics: list[Metric], resolution:
 
 def evaluate_design(task: DesignTask) -> dict:
     """One design's record (see :mod:`.store` for the fields). Runs on a Dask worker."""
+    from ..memory import keep_freed_memory
+
+    keep_freed_memory()  # once per worker process (sixplusthree.memory)
     t0 = time.perf_counter()
     rec = {
         "key": task.key,

@@ -10,10 +10,12 @@ _STATE: dict = {}
 
 
 def _init(params, checker_kwargs: dict) -> None:
+    from ..memory import keep_freed_memory
     from ..model.feasibility import FeasibilityChecker
     from ..model.loading import load_robot
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    keep_freed_memory()
     robot = load_robot(params)
     _STATE["robot"] = robot
     _STATE["checker"] = FeasibilityChecker(robot, **checker_kwargs)
