@@ -37,7 +37,7 @@ def _rays(kind: str, robot, n: int, seed: int):
         u = rng.normal(size=(n, 3))
         u[: n // 2, 2] = 0.0  # the study's horizontal rays, and some climbing ones
         u /= np.linalg.norm(u, axis=1, keepdims=True)
-        rates = M.RayRates(np.ones((n, 3)), np.ones(n), np.abs(u[:, 2]), np.zeros(n))
+        rates = M.RayRates(np.ones((n, 3)), np.ones(n), np.abs(u[:, 2]), np.zeros(n), u)  # u_S: direction-aware bounds
         return (lambda s: (p0 + s[:, None] * u, np.broadcast_to(np.eye(3), (n, 3, 3)))), rates, 0.001
     sig, phi, th0 = rng.uniform(-np.pi, np.pi, n), rng.uniform(0, 2 * np.pi, n), rng.uniform(0, 1.0, n)
     ang = g.phi + BETA97

@@ -53,6 +53,11 @@ class LegState:
     s2_s7: np.ndarray  # rad
     spherical: np.ndarray  # rad
     ik_ok: np.ndarray  # bool
+    #: (N, 3, 3) unit vectors: the five-bar plane's normal e_i2 and the directions of links i2
+    #: (F -> E) and i3 (E -> S), for the direction-aware rate bounds of the workspace march
+    normal: np.ndarray | None = None
+    link2: np.ndarray | None = None
+    link3: np.ndarray | None = None
 
 
 @dataclass
@@ -125,6 +130,9 @@ class FeasibilityChecker:
             s2_s7=_angle(s2, s7),
             spherical=_angle(S - E, D - S),
             ik_ok=ik_ok,
+            normal=pts["e2"],
+            link2=s2 / g.l2,
+            link3=(S - E) / g.l3,
         )
 
     def _leg_margins(self, legs: LegState) -> dict[str, np.ndarray]:

@@ -63,21 +63,26 @@ PROOF_EXTENSION = 4.0
 #: rays marched together by one worker: their (rays x pairs) arrays stay small enough for the
 #: CPU caches (2000 rays: 8 % faster than 4000 at paper resolution, 360-ray layers and torsions)
 RAYS_PER_CHUNK = 2000
+#: bisection steps towards the longest stretch the kinematic bounds prove (``safe_distance``)
+SAFE_BISECTIONS = 8
 PoseFunction = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
 class RayRates:
     """Speed bounds per unit of the ray parameter, per ray: v_S (R, 3) m, v_p (R,) m,
-    v_z (R,) m, omega (R,) rad."""
+    v_z (R,) m, omega (R,) rad; ``u_S`` (R, 3) m: where every S_i moves with one constant
+    velocity along the ray (a translation at fixed Q and beta), that velocity (the bounds then
+    use its direction relative to each leg: :func:`_link_rates`), else None."""
 
     v_S: np.ndarray
     v_p: np.ndarray
     v_z: np.ndarray
     omega: np.ndarray
+    u_S: np.ndarray | None = None
 
     def take(self, idx: np.ndarray) -> RayRates:
-        return RayRates(self.v_S[idx], self.v_p[idx], self.v_z[idx], self.omega[idx])
+        return RayRates(self.v_S[idx], self.v_p[idx], self.v_z[idx], self.omega[idx], None if self.u_S is None else self.u_S[idx])
 
 
 @dataclass
@@ -106,9 +111,19 @@ def _kinematic_stretch(checker: FeasibilityChecker, res: FeasibilityResult, rate
 
 
 def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s: np.ndarray, step: float = 0.0):
-    """Angular rate bounds (M, 3) of the five-bar plane (w1), link i2 (w2) and link i3 (w3) in
-    it, valid over a stretch s (module docstring: a_i and rho_i stay within a_i - v_S s and
-    rho_i +- v_S s, clipped to their limits, which bounds sin(psi_i) from below).
+    """Angular rate bounds (each (M, 3)) valid over a stretch s, (w1, w2, w3, o2, o3): the
+    five-bar plane's turn about e_i1 (w1), link i2's and link i3's turns in the plane (w2, w3),
+    and the whole angular speeds of links i2 and i3 (o2, o3; links i5 and i6 turn as i2 and i3).
+
+    Generic (module docstring): a_i and rho_i stay within a_i - v_S s and rho_i +- v_S s,
+    clipped to their limits, which bounds sin(psi_i) from below; w1 = v_S / a_lb, w2 = v_S /
+    (l2 sin psi), w3 = v_S / (l3 sin psi); the plane's turn and the in-plane turn are
+    orthogonal and share S_i's speed, so o = max(w1, w_link).
+
+    With ``rates.u_S`` (S_i's constant velocity u): the plane turns at |u . n| / a (n its
+    normal) and link i3 at |u . d2| / (l3 sin psi) in it (d2 link i2's direction; link i2 at
+    |u . d3| / (l2 sin psi)), and over the stretch n and d2 turn at most at w1 and o2, so
+    |u . n| <= |u . n(0)| + |u| w1 s and so on; then o <= sqrt(plane^2 + in-plane^2) too.
 
     Up to the kinematic stretch s1 the limits hold everywhere; beyond it they hold at the
     grid points the march has found feasible, so there the clip is widened by v_S x step / 2
@@ -121,13 +136,23 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     rho_lo, rho_hi = checker.rho_limits
     half = vS * (0.5 * step)
     l2l3 = 2 * g.l2 * g.l3
-    a_lb = np.maximum(legs.axis_distance - vS * s[:, None], lim.min_S_to_axis1 - half)
+    a_lb = np.maximum(np.maximum(legs.axis_distance - vS * s[:, None], lim.min_S_to_axis1 - half), 1e-300)
     r1 = np.clip(legs.rho - vS * s[:, None], rho_lo - half, rho_hi + half)
     r2 = np.clip(legs.rho + vS * s[:, None], rho_lo - half, rho_hi + half)
     c1 = np.clip((g.l2**2 + g.l3**2 - r1**2) / l2l3, -1, 1)
     c2 = np.clip((g.l2**2 + g.l3**2 - r2**2) / l2l3, -1, 1)
     sin_lb = np.minimum(np.sqrt(1 - c1**2), np.sqrt(1 - c2**2))
-    return vS / np.maximum(a_lb, 1e-300), vS / (g.l2 * sin_lb), vS / (g.l3 * sin_lb)
+    w1, w2, w3 = vS / a_lb, vS / (g.l2 * sin_lb), vS / (g.l3 * sin_lb)
+    o2, o3 = np.maximum(w1, w2), np.maximum(w1, w3)
+    if rates.u_S is not None and legs.normal is not None:
+        u = rates.u_S[:, None, :]
+        grow = vS * s[:, None]
+        p1 = np.minimum(w1, (np.abs((u * legs.normal).sum(-1)) + grow * w1) / a_lb)
+        p3 = np.minimum(w3, (np.abs((u * legs.link2).sum(-1)) + grow * o2) / (g.l3 * sin_lb))
+        p2 = np.minimum(w2, (np.abs((u * legs.link3).sum(-1)) + grow * o3) / (g.l2 * sin_lb))
+        o2, o3 = np.minimum(o2, np.hypot(p1, p2)), np.minimum(o3, np.hypot(p1, p3))
+        w1, w2, w3 = p1, p2, p3
+    return w1, w2, w3, o2, o3
 
 
 FRAMES = ("world", "platform", "leg")
@@ -162,7 +187,7 @@ class PairFrames:
         return cls(a, b, rigid[a] & rigid[b], same, cut_first, np.where(same, FRAMES.index("leg"), FRAMES.index("world")), np.where(cut_first, l3[a], l3[b]))
 
 
-def speed_tables(checker: FeasibilityChecker, rates: RayRates, w1, w2, w3, pieces: bool = False):
+def speed_tables(checker: FeasibilityChecker, rates: RayRates, w1, w2, w3, o2, o3, pieces: bool = False):
     """Speed bounds of the axis points of every cylinder per frame, (3, M, G) in ``FRAMES``
     order, or with ``pieces`` its two parts A, B (each (3, M, G)): a point at distance r from
     its body's anchor (:class:`AnchorBounds`) moves at most at A + B r, with per body kind and
@@ -187,10 +212,8 @@ def speed_tables(checker: FeasibilityChecker, rates: RayRates, w1, w2, w3, piece
     om = rates.omega[:, None] * np.ones(3)
     vp = rates.v_p[:, None] * np.ones(3)
     # kinds: link1, link2, link6, link3, link5, platform, fixed to the base; frames as FRAMES
-    # the plane's turn (about e_i1, in the plane) and a link's turn in the plane (about its
-    # normal) are orthogonal and share S_i's speed (azimuthal / in-plane parts), so a link
-    # turns at most at max(w1, w_link), not the sum (module docstring)
-    o2, o3 = np.maximum(w1, w2), np.maximum(w1, w3)
+    # o2, o3: the links' whole angular speeds (_link_rates), the in-plane parts w2, w3 alone
+    # relative to the leg's plane
     A = np.stack([np.stack([z, z, z, vS, h * o3, vp, z], axis=1),
                   np.stack([inf, inf, inf, z, inf, z, inf], axis=1),
                   np.stack([z, z, z, vS, h * w3, inf, inf], axis=1)])
@@ -308,27 +331,39 @@ def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: Feasibi
     return best
 
 
-def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates) -> np.ndarray:
+def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, step: float = 0.0,
+                  limit: np.ndarray | None = None) -> np.ndarray:
     """(M,) distance along the ray (units of s) over which no kinematic limit can fail, from
     feasible poses' margins and the rate bounds (module docstring); 0 where nothing can be
-    proven. Collision pairs are proven one by one (:class:`_PairProofs`)."""
+    proven; never more than ``limit`` (M,) when given (the caller has no use for more), found
+    to within ``step`` (the grid step). Collision pairs are proven one by one
+    (:class:`_PairProofs`)."""
     legs = res.legs
     lim = checker.limits
     s1 = _kinematic_stretch(checker, res, rates)
     if not checker.parallelogram:
         return np.zeros_like(s1)
+    if limit is not None:
+        s1 = np.minimum(s1, limit)
 
     def bound(s):
-        w1, w2, w3 = _link_rates(checker, res, rates, s)
-        return ((lim.spherical_range - legs.spherical) / (np.maximum(w1, w3) + rates.omega[:, None])).min(axis=1)
+        o3 = _link_rates(checker, res, rates, s)[4]
+        return ((lim.spherical_range - legs.spherical) / (o3 + rates.omega[:, None])).min(axis=1)
 
-    # bound(s) is the stretch proven safe when the bounds hold over s; it decreases with s, so
-    # s = min(s1, bound(s1)) is valid (bound(s) >= bound(s1) >= s); then try longer stretches
-    s = np.minimum(s1, bound(s1))
-    for _ in range(2):
-        c = np.minimum(s1, 0.9 * bound(s))
-        s = np.where((c > s) & (bound(c) >= c), c, s)
-    return np.maximum(s, 0.0)
+    # B(s) = min(s1, bound(s)) is the stretch proven safe when the rate bounds hold over s; it
+    # decreases with s, so every s <= B(s) is valid and the largest is its fixed point s*; with
+    # t >= s*, B(t) <= s* is valid and B(B(t)) >= s*: bisect between the two
+    B = lambda x: np.minimum(s1, bound(x))  # noqa: E731
+    lo = B(B(np.zeros_like(s1)))
+    hi = np.maximum(B(lo), lo)
+    for _ in range(SAFE_BISECTIONS):
+        open_ = np.nonzero(hi - lo > step)[0]
+        if not open_.size:
+            break
+        mid = 0.5 * (lo + hi)
+        good = B(mid) >= mid
+        lo, hi = np.where(good, mid, lo), np.where(good, hi, mid)
+    return np.maximum(lo, 0.0)
 
 
 def evaluate(checker: FeasibilityChecker, p: np.ndarray, Q: np.ndarray, beta: np.ndarray) -> FeasibilityResult:
@@ -407,7 +442,7 @@ def march(
                 try_now = cooldown[good_rays] <= 0
                 if np.any(try_now):
                     sub = _subset(res, _rows(ok, try_now))
-                    jt = _steps(safe_distance(checker, sub, rates.take(good_rays[try_now])), step, n_steps)
+                    jt = _steps(safe_distance(checker, sub, rates.take(good_rays[try_now]), step), step, n_steps)
                     jump[try_now] = jt
                     cooldown[good_rays[try_now]] = np.where(jt >= 1, 0, COOLDOWN)
                 cooldown[good_rays[~try_now]] -= 1
@@ -453,8 +488,8 @@ class _PairProofs:
         J = np.zeros(rays.size, dtype=np.int64)
         if np.any(kin.ok):
             sub, r_ok = _subset(kin, kin.ok), rates.take(np.nonzero(kin.ok)[0])
-            J[kin.ok] = np.minimum(_steps(safe_distance(self.checker, sub, r_ok), self.step, self.n_steps),
-                                   _steps(_kinematic_stretch(self.checker, sub, r_ok) * PROOF_FRACTION, self.step, self.n_steps))
+            cap = _kinematic_stretch(self.checker, sub, r_ok) * PROOF_FRACTION
+            J[kin.ok] = _steps(safe_distance(self.checker, sub, r_ok, self.step, limit=cap), self.step, self.n_steps)
         stage["J"] = J
         stage["todo"] = self.todo(rays, k, J)
         return stage["todo"]
@@ -499,7 +534,8 @@ def _subset(res: FeasibilityResult, mask: np.ndarray, distances: bool = True) ->
     from ..model.feasibility import LegState
 
     legs = res.legs
-    L = LegState(*(getattr(legs, f)[mask] for f in ("axis_distance", "rho", "s2_s7", "spherical", "ik_ok")))
+    L = LegState(*(None if getattr(legs, f) is None else getattr(legs, f)[mask]
+                   for f in ("axis_distance", "rho", "s2_s7", "spherical", "ik_ok", "normal", "link2", "link3")))
     d = res.distances if distances else None
     if d is not None:
         # distances were computed only for kinematically feasible rows, which include every ok row

@@ -208,7 +208,10 @@ def _layer_chunk(robot, checker, payload):
         res = march(checker, pose, beta, n_rays, n_steps, dp, None, refine=False, evaluate_fn=ob.evaluate)
         b_end = ob.beta_at(pose, np.arange(n_rays), np.maximum(res.last, 0), beta)
     else:
-        rates = RayRates(np.ones((n_rays, 3)), np.ones(n_rays), np.zeros(n_rays), np.zeros(n_rays))
+        t = np.arange(n_rays) % n_t
+        # Q = I and beta held: every S_i moves with the platform, at (cos theta_c, sin theta_c, 0)
+        rates = RayRates(np.ones((n_rays, 3)), np.ones(n_rays), np.zeros(n_rays), np.zeros(n_rays),
+                         np.stack([c[t], s[t], np.zeros(n_rays)], axis=-1))
         res = march(checker, pose, beta, n_rays, n_steps, dp, rates, refine=opts.refine)
         b_end = None
     shape = (hs.size, n_t)
