@@ -14,8 +14,10 @@ configurations at once:
    upper bound, the distance of two points of the cylinders (the axes' closest points moved
    to the lateral surfaces; equal to the lower bound, so exact, when both closest points are
    inside the axis segments, as for links side by side);
-3. only a pair whose bounds straddle the safety distance goes to Coal's exact ``distance`` (the
-   same shapes and the same default ``DistanceRequest`` as ``pin.computeDistances``).
+3. only a pair whose bounds straddle the safety distance goes to Coal's ``distance``, after
+   ``pin.updateGeometryPlacements`` of its configuration (the code, shapes, placements and
+   request of ``pin.computeDistances``; the request without the cached GJK guess,
+   :func:`geometry_data`).
 
 The verdict "pair closer than the safety distance" is then the one of all-pairs Coal
 ``computeDistances`` (tested on 20,000 configurations, timed in ``analysis/bench_workspace.py``).
@@ -313,6 +315,7 @@ class CollisionChecker:
         self.kin = kinematics or TreeKinematics(model)
         self.cyl = cylinder_set(model, gmodel)
         self._gdata = geometry_data(gmodel)  # Coal through Pinocchio: the computeDistances code path
+        self._data = model.createData()
         self._sphere = np.hypot(self.cyl.half_length, self.cyl.radius)  # radius of the ball around each cylinder
         self._inner_radius = np.minimum(self.cyl.radius, self.cyl.half_length)
         self._inner_half = self.cyl.half_length - self._inner_radius
@@ -342,6 +345,7 @@ class CollisionChecker:
         bound already clears them (a tighter bound for the march's proofs; same verdicts).
         """
         c = self.cyl
+        q = np.atleast_2d(np.asarray(q, dtype=float))
         Rj, tj = self.kin.components(q)  # (nj, 3, 3, N), (nj, 3, N)
         J, z, tl = c.joint, c.R_local[:, :, 2], c.t_local
         axis = np.empty((3, J.size, Rj.shape[-1]))  # (3, G, N) world axis and centre of each cylinder
@@ -360,7 +364,7 @@ class CollisionChecker:
             pairs = np.asarray(pairs, dtype=bool)
             if pairs.shape != (n, c.n_pairs):
                 raise ValueError(f"pair mask of shape {pairs.shape}, expected {(n, c.n_pairs)}")
-            return self._masked_distances(Rj, tj, cen.reshape(3, -1), start, d, axis, pairs, exact, tight)
+            return self._masked_distances(q, cen.reshape(3, -1), start, d, axis, pairs, exact, tight)
         reach = self.safety + GJK_BAND + (tight if exact == "margin" else 10.0)
         # (P, N) storage (contiguous per pair), returned as (N, P) views
         lower = np.empty((c.n_pairs, n))
@@ -380,9 +384,9 @@ class CollisionChecker:
                 ask = (lo < self.safety + GJK_BAND) & (up >= self.safety - GJK_BAND)
             else:
                 ask = np.ones(lo.shape, dtype=bool)
-            for k, col in zip(*np.nonzero(ask)):
-                lo[k, col] = up[k, col] = self._coal_distance(Rj, tj, i0 + int(col), int(k))
-                calls += 1
+            ks, cols = np.nonzero(ask.T)[::-1]  # by configuration
+            lo[ks, cols] = up[ks, cols] = self._coal_distances(q, i0 + cols, ks)
+            calls += ks.size
             exact_mask[:, i0:i1] = ask
         close = np.where(exact_mask, lower < self.safety, upper < self.safety - GJK_BAND)
         return PairDistances(lower.T, upper.T, exact_mask.T, close.T, calls)
@@ -457,7 +461,7 @@ class CollisionChecker:
             up[near] = np.minimum(up[near], inner - self._inner_radius[ga[near]] - self._inner_radius[gb[near]])
         return lo, up
 
-    def _masked_distances(self, Rj, tj, cen, start, d, axis, pairs: np.ndarray, exact: str, tight: float) -> PairDistances:
+    def _masked_distances(self, q, cen, start, d, axis, pairs: np.ndarray, exact: str, tight: float) -> PairDistances:
         """:meth:`distances` of the entries ``pairs`` (N, P) only, computed on the flat list of
         entries (the same bounds, thresholds and Coal calls entry by entry as the dense route)."""
         c = self.cyl
@@ -476,10 +480,10 @@ class CollisionChecker:
             ask = np.ones(lo.shape, dtype=bool)
         ex = np.zeros(lo.shape, dtype=bool)
         calls = 0
-        for e in np.nonzero(ask)[0]:
-            lo[e] = up[e] = self._coal_distance(Rj, tj, int(en[e]), int(ep[e]))
-            ex[e] = True
-            calls += 1
+        e = np.nonzero(ask)[0]  # entries by configuration
+        lo[e] = up[e] = self._coal_distances(q, en[e], ep[e])
+        ex[e] = True
+        calls += e.size
         close = np.where(ex, lo < self.safety, up < self.safety - GJK_BAND)
         lower = np.full((n, P), np.inf)
         upper = np.full((n, P), np.inf)
@@ -492,15 +496,18 @@ class CollisionChecker:
         G = c.radius.size
         return PairDistances(lower, upper, exact_mask, close_mask, calls, start.reshape(3, G, n), d.reshape(3, G, n))
 
-    def _coal_distance(self, Rj: np.ndarray, tj: np.ndarray, row: int, k: int) -> float:
-        """Coal's distance of pair k at configuration ``row`` of the joint placements Rj, tj
-        (:meth:`TreeKinematics.components`), by ``pin.computeDistance`` (the same code, shapes
-        and request as ``pin.computeDistances``)."""
-        c = self.cyl
-        for g in (int(c.first[k]), int(c.second[k])):
-            Rp = Rj[c.joint[g], :, :, row]
-            self._gdata.oMg[g] = pin.SE3(Rp @ c.R_local[g], Rp @ c.t_local[g] + tj[c.joint[g], :, row])
-        return float(pin.computeDistance(self.gmodel, self._gdata, k).min_distance)
+    def _coal_distances(self, q: np.ndarray, rows: np.ndarray, ks: np.ndarray) -> np.ndarray:
+        """Coal's distances of pairs ``ks`` at configurations ``rows`` of q (entries sorted by
+        row), by ``pin.computeDistance`` after one ``pin.updateGeometryPlacements`` per
+        configuration: the code, shapes, placements and request of ``pin.computeDistances``."""
+        out = np.empty(len(ks))
+        last = -1
+        for e, (row, k) in enumerate(zip(rows.tolist(), ks.tolist())):
+            if row != last:
+                pin.updateGeometryPlacements(self.model, self._data, self.gmodel, self._gdata, q[row])
+                last = row
+            out[e] = pin.computeDistance(self.gmodel, self._gdata, k).min_distance
+        return out
 
     def pair_names(self, close_row: np.ndarray) -> list[tuple[str, str]]:
         """Link names of the pairs flagged in one row of ``PairDistances.close``."""
