@@ -362,3 +362,17 @@ def test_workspace_beta_is_checked_like_every_command(tmp_path, capsys):
     assert main(["workspace", "orientational", "--beta-deg", "10", "10", "10", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "beta_1 = 10 deg is out of the range" in err[0] and not out.exists()
+
+
+def test_refined_march_equals_plain_with_the_full_collision_model(robot_proto):
+    """The prototype's full collision model (motors on links i1, counterweights and rods on
+    links i2 and i6, base stand): their speed bounds and pieces keep the refined march exact."""
+    ch = FeasibilityChecker(robot_proto, collision_model="full")
+    for compute, options, kw in ((translational, TranslationalOptions, dict(step_m=0.1, dp_step_m=0.002, step_deg=20)),
+                                 (orientational, OrientationalOptions, dict(step_deg=10.0))):
+        a = compute(robot_proto, options(refine=True, jobs=1, collision_model="full", **kw), checker=ch)
+        b = compute(robot_proto, options(refine=False, jobs=1, collision_model="full", **kw), checker=ch)
+        np.testing.assert_array_equal(a.last, b.last)
+        np.testing.assert_array_equal(a.stopped_by, b.stopped_by)
+        assert a.pairs == b.pairs and a.anomalies == 0 and a.evaluations < b.evaluations
+        assert (b.stopped_by == "collision").sum() > 20
