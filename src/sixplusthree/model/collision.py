@@ -44,7 +44,6 @@ SPHERE_TOL = 1e-5
 GJK_BAND = 1e-5
 
 
-
 def geometry_data(gmodel: pin.GeometryModel) -> pin.GeometryData:
     """A ``pin.GeometryData`` whose Coal distance requests start GJK from Coal's default guess
     every call. Pinocchio enables the cached guess (the previous call's result for the pair),
@@ -365,7 +364,7 @@ class CollisionChecker:
             if pairs.shape != (n, c.n_pairs):
                 raise ValueError(f"pair mask of shape {pairs.shape}, expected {(n, c.n_pairs)}")
             return self._masked_distances(q, cen.reshape(3, -1), start, d, axis, pairs, exact, tight)
-        reach = self.safety + GJK_BAND + (tight if exact == "margin" else 10.0)
+        reach = self._reach(exact, tight)
         # (P, N) storage (contiguous per pair), returned as (N, P) views
         lower = np.empty((c.n_pairs, n))
         upper = np.empty((c.n_pairs, n))
@@ -378,18 +377,26 @@ class CollisionChecker:
             part = [np.ascontiguousarray(x[:, :, i0:i1]) for x in (cen3, start3, d3, axis3)] if (i0, i1) != (0, n) else (cen3, start3, d3, axis3)
             lo, up = lower[:, i0:i1], upper[:, i0:i1]
             self._dense_bounds(*part, reach, lo, up)
-            if exact == "margin":
-                # GJK's cylinder distance is within ~1e-6 m of the true one: within GJK_BAND of
-                # the safety distance the bounds cannot tell Coal's verdict, so Coal decides
-                ask = (lo < self.safety + GJK_BAND) & (up >= self.safety - GJK_BAND)
-            else:
-                ask = np.ones(lo.shape, dtype=bool)
+            ask = self._ask(lo, up, exact)
             ks, cols = np.nonzero(ask.T)[::-1]  # by configuration
             lo[ks, cols] = up[ks, cols] = self._coal_distances(q, i0 + cols, ks)
             calls += ks.size
             exact_mask[:, i0:i1] = ask
         close = np.where(exact_mask, lower < self.safety, upper < self.safety - GJK_BAND)
         return PairDistances(lower.T, upper.T, exact_mask.T, close.T, calls)
+
+    def _reach(self, exact: str, tight: float) -> float:
+        """m: below this sphere bound a pair gets its capsule bounds (every pair for
+        ``exact="all"``)."""
+        return self.safety + GJK_BAND + (tight if exact == "margin" else 10.0)
+
+    def _ask(self, lower: np.ndarray, upper: np.ndarray, exact: str) -> np.ndarray:
+        """Where Coal decides: GJK's cylinder distance is within ~1e-6 m of the true one, so
+        within GJK_BAND of the safety distance the bounds cannot tell its verdict (every entry
+        for ``exact="all"``)."""
+        if exact != "margin":
+            return np.ones(lower.shape, dtype=bool)
+        return (lower < self.safety + GJK_BAND) & (upper >= self.safety - GJK_BAND)
 
     def _sphere_bound(self, cen32: np.ndarray, ia, ib, ga, gb, out: np.ndarray | None = None) -> np.ndarray:
         """|c_a - c_b| - R_a - R_b - SPHERE_TOL (m, float64; R = sqrt(h^2 + r^2), the radius of
@@ -404,10 +411,9 @@ class CollisionChecker:
 
     def _dense_bounds(self, cen, start, d, axis, reach: float, lower: np.ndarray, upper: np.ndarray) -> None:
         """Lower and upper bounds, written into ``lower``, ``upper`` (P, n), of every pair's
-        distance for n configurations (arrays
-        (3, G, n)): the sphere bound (:meth:`_sphere_bound`) first, the capsule
-        bound where that is below ``reach`` (:meth:`_capsule_bounds`, with the upper bound
-        near the margin; inf elsewhere)."""
+        distance for n configurations (arrays (3, G, n)): the sphere bound
+        (:meth:`_sphere_bound`) first, the capsule bounds where that is below ``reach``
+        (:meth:`_capsule_bounds`, with the upper bound near the margin; inf elsewhere)."""
         c = self.cyl
         a, b = c.first, c.second
         n = cen.shape[-1]
@@ -443,7 +449,8 @@ class CollisionChecker:
         if near.size:
             v = np.stack([vx[near], vy[near], vz[near]])  # x - y
             w = v.copy()
-            for u, r in ((np.take(axis, fa[near], axis=1), ra[near]), (np.take(axis, fb[near], axis=1), rb[near])):
+            ua, ub = np.take(axis, fa[near], axis=1), np.take(axis, fb[near], axis=1)
+            for u, r in ((ua, ra[near]), (ub, rb[near])):
                 perp = v - (v * u).sum(axis=0) * u  # the part of x - y across this axis
                 norm = np.sqrt((perp * perp).sum(axis=0))
                 # within the cross-section disc: as far as r, no farther than across the axis
@@ -454,7 +461,6 @@ class CollisionChecker:
             # the distance of the capsules inside the cylinders (radius min(r, L/2), axis
             # shortened by that at each end) is an upper bound too, the better one end-on
             ia, ib = self._inner_half[ga[near]], self._inner_half[gb[near]]
-            ua, ub = np.take(axis, fa[near], axis=1), np.take(axis, fb[near], axis=1)
             ca = np.take(start, fa[near], axis=1) + np.take(d, fa[near], axis=1) * 0.5
             cb = np.take(start, fb[near], axis=1) + np.take(d, fb[near], axis=1) * 0.5
             inner = segment_distance_T(ca - ia * ua, 2 * ia * ua, cb - ib * ub, 2 * ib * ub)
@@ -471,13 +477,10 @@ class CollisionChecker:
         fa, fb = a * n + en, b * n + en
         lo = self._sphere_bound(cen.astype(np.float32), fa, fb, a, b)
         up = np.full_like(lo, np.inf)
-        cand = np.nonzero(lo < self.safety + GJK_BAND + (tight if exact == "margin" else 10.0))[0]
+        cand = np.nonzero(lo < self._reach(exact, tight))[0]
         if cand.size:
             lo[cand], up[cand] = self._capsule_bounds(start, d, axis, fa[cand], fb[cand], a[cand], b[cand])
-        if exact == "margin":
-            ask = (lo < self.safety + GJK_BAND) & (up >= self.safety - GJK_BAND)
-        else:
-            ask = np.ones(lo.shape, dtype=bool)
+        ask = self._ask(lo, up, exact)
         ex = np.zeros(lo.shape, dtype=bool)
         calls = 0
         e = np.nonzero(ask)[0]  # entries by configuration

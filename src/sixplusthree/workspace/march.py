@@ -228,20 +228,26 @@ def speed_tables(checker: FeasibilityChecker, rates: RayRates, w1, w2, w3, o2, o
     return Ag + Bg * an.reach
 
 
-def pair_rates(frames: PairFrames, speeds: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """Bound of the rate of the distance of pair ``cols`` at rows ``rows`` (flat entries): the
-    sum of the two cylinders' speeds (:func:`speed_tables`) in the frame that bounds it best:
-    ``leg`` for two bodies of the same leg (it is never worse than ``world`` there), the
-    smaller of ``world`` and ``platform`` for links i3 and the platform side, else ``world``."""
-    ga, gb = frames.first[cols], frames.second[cols]
-    _, M, G = speeds.shape
-    f = (frames.primary[cols] * M + rows) * G
-    rate = np.take(speeds, f + ga) + np.take(speeds, f + gb)
+def _best_frame(frames: PairFrames, rows: np.ndarray, cols: np.ndarray, M: int, G: int, rate_in) -> np.ndarray:
+    """A pair's rate in the frame that bounds it best: ``rate_in(offset, entries)``, the rate
+    of the ``entries`` in the frame whose tables start at flat ``offset`` (per entry), is taken
+    in ``leg`` for two bodies of the same leg (never worse than ``world`` there), in the smaller
+    of ``world`` and ``platform`` for links i3 and the platform side, else in ``world``. Entries
+    run along the last axis of the rates."""
+    rate = rate_in((frames.primary[cols] * M + rows) * G, slice(None))
     e = np.nonzero(frames.platform[cols])[0]
     if e.size:
-        f = (M + rows[e]) * G
-        rate[e] = np.minimum(rate[e], np.take(speeds, f + ga[e]) + np.take(speeds, f + gb[e]))
+        rate[..., e] = np.minimum(rate[..., e], rate_in((M + rows[e]) * G, e))
     return rate
+
+
+def pair_rates(frames: PairFrames, speeds: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Bound of the rate of the distance of pair ``cols`` at rows ``rows`` (flat entries): the
+    sum of the two cylinders' speeds (:func:`speed_tables`) in the frame that bounds it best
+    (:func:`_best_frame`)."""
+    ga, gb = frames.first[cols], frames.second[cols]
+    _, M, G = speeds.shape
+    return _best_frame(frames, rows, cols, M, G, lambda f, e: np.take(speeds, f + ga[e]) + np.take(speeds, f + gb[e]))
 
 
 def _piece_rates(frames: PairFrames, checker: FeasibilityChecker, parts, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
@@ -251,22 +257,16 @@ def _piece_rates(frames: PairFrames, checker: FeasibilityChecker, parts, rows: n
     A, B = parts
     _, M, G = A.shape
     an = checker.anchors
-    ga, gb = frames.first[cols], frames.second[cols]
     cut = frames.cut_first[cols]
-    gc, go = np.where(cut, ga, gb), np.where(cut, gb, ga)
+    gc = np.where(cut, frames.first[cols], frames.second[cols])
+    go = np.where(cut, frames.second[cols], frames.first[cols])
     reach = an.piece_reach[gc].T  # (N_PIECES, E)
 
-    def frame(f, r, c, o):
-        i, j = f + c, f + o
-        return np.take(A, i), np.take(B, i), np.take(A, j) + np.take(B, j) * an.reach[o]
+    def rate_in(f, e):
+        i, j = f + gc[e], f + go[e]
+        return np.take(A, i) + np.take(B, i) * reach[:, e] + (np.take(A, j) + np.take(B, j) * an.reach[go[e]])
 
-    Ac, Bc, So = frame((frames.primary[cols] * M + rows) * G, rows, gc, go)
-    rate = Ac + Bc * reach + So
-    e = np.nonzero(frames.platform[cols])[0]
-    if e.size:
-        Ac, Bc, So = frame((M + rows[e]) * G, rows[e], gc[e], go[e])
-        rate[:, e] = np.minimum(rate[:, e], Ac + Bc * reach[:, e] + So)
-    return rate
+    return _best_frame(frames, rows, cols, M, G, rate_in)
 
 
 def pair_slack(checker: FeasibilityChecker, lower: np.ndarray, exact: np.ndarray) -> np.ndarray:
@@ -295,25 +295,22 @@ def _piece_slack(checker: FeasibilityChecker, dist, pos: np.ndarray, cut: np.nda
 
 
 def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: FeasibilityResult, rates: RayRates, rows: np.ndarray,
-                   cols: np.ndarray, dist, pos: np.ndarray, step: float, need: np.ndarray | None = None,
-                   fraction: float | None = None, extension: float | None = None) -> np.ndarray:
+                   cols: np.ndarray, dist, pos: np.ndarray, step: float, need: np.ndarray | None = None) -> np.ndarray:
     """Stretch (units of s) over which pair ``cols`` of feasible pose ``rows`` (flat entries;
     ``dist.rows(pos)`` are their distances) provably stays clear of the safety distance.
 
     For a stretch c the speed bounds of :func:`speed_tables` hold (:func:`_link_rates`), so the
-    pair is clear over min(c, slack / rate(c)). First c = ``fraction`` x s1 (s1 the kinematic
+    pair is clear over min(c, slack / rate(c)). First c = PROOF_FRACTION x s1 (s1 the kinematic
     stretch: short, so tight rates); where that proves less than ``need`` (units of s; default
     c), the cylinder with the larger reach is cut into pieces, each with its own slack and its
     own (smaller) reach: the pair is clear while every piece is. Entries proven over all of c
-    (pairs far from the margin) then try the longer stretch c x ``extension`` (looser rates
+    (pairs far from the margin) then try the longer stretch c x PROOF_EXTENSION (looser rates
     but a larger slack), so they need not be evaluated again soon."""
-    fraction = PROOF_FRACTION if fraction is None else fraction
-    extension = PROOF_EXTENSION if extension is None else extension
     s1 = _kinematic_stretch(checker, res, rates)
     lower, exact = dist.lower[pos, cols], dist.exact[pos, cols]
     slack = np.maximum(pair_slack(checker, lower, exact), 0.0)
-    parts = speed_tables(checker, rates, *_link_rates(checker, res, rates, s1 * fraction, step), pieces=True)
-    c = s1[rows] * fraction
+    parts = speed_tables(checker, rates, *_link_rates(checker, res, rates, s1 * PROOF_FRACTION, step), pieces=True)
+    c = s1[rows] * PROOF_FRACTION
     best = np.minimum(c, slack / np.maximum(pair_rates(frames, parts[0] + parts[1] * checker.anchors.reach, rows, cols), 1e-300))
     want = c if need is None else np.minimum(need, c)
     e = np.nonzero((best < want) & np.isfinite(lower) & frames.cut_link3[cols])[0] if dist.start is not None else np.zeros(0, int)
@@ -324,27 +321,25 @@ def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: Feasibi
         pr = _piece_rates(frames, checker, parts, rows[e], cols[e])
         best[e] = np.maximum(best[e], np.minimum(c[e], (ps / np.maximum(pr, 1e-300)).min(axis=0)))
     e = np.nonzero(best >= c * (1.0 - 1e-9))[0]
-    if e.size and extension > 1.0:
-        cx = s1 * (fraction * extension)
+    if e.size:
+        cx = s1 * (PROOF_FRACTION * PROOF_EXTENSION)
         tab = speed_tables(checker, rates, *_link_rates(checker, res, rates, cx, step))
         best[e] = np.maximum(best[e], np.minimum(cx[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e]), 1e-300)))
     return best
 
 
 def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, step: float = 0.0,
-                  limit: np.ndarray | None = None) -> np.ndarray:
+                  fraction: float = 1.0) -> np.ndarray:
     """(M,) distance along the ray (units of s) over which no kinematic limit can fail, from
     feasible poses' margins and the rate bounds (module docstring); 0 where nothing can be
-    proven; never more than ``limit`` (M,) when given (the caller has no use for more), found
-    to within ``step`` (the grid step). Collision pairs are proven one by one
+    proven; never more than ``fraction`` x the kinematic stretch s1 (the caller has no use for
+    more), found to within ``step`` (the grid step). Collision pairs are proven one by one
     (:class:`_PairProofs`)."""
     legs = res.legs
     lim = checker.limits
-    s1 = _kinematic_stretch(checker, res, rates)
+    s1 = _kinematic_stretch(checker, res, rates) * min(fraction, 1.0)
     if not checker.parallelogram:
         return np.zeros_like(s1)
-    if limit is not None:
-        s1 = np.minimum(s1, limit)
 
     def bound(s):
         o3 = _link_rates(checker, res, rates, s)[4]
@@ -357,8 +352,7 @@ def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: Ra
     lo = B(B(np.zeros_like(s1)))
     hi = np.maximum(B(lo), lo)
     for _ in range(SAFE_BISECTIONS):
-        open_ = np.nonzero(hi - lo > step)[0]
-        if not open_.size:
+        if not np.any(hi - lo > step):
             break
         mid = 0.5 * (lo + hi)
         good = B(mid) >= mid
@@ -488,13 +482,12 @@ class _PairProofs:
         J = np.zeros(rays.size, dtype=np.int64)
         if np.any(kin.ok):
             sub, r_ok = _subset(kin, kin.ok), rates.take(np.nonzero(kin.ok)[0])
-            cap = _kinematic_stretch(self.checker, sub, r_ok) * PROOF_FRACTION
-            J[kin.ok] = _steps(safe_distance(self.checker, sub, r_ok, self.step, limit=cap), self.step, self.n_steps)
+            J[kin.ok] = _steps(safe_distance(self.checker, sub, r_ok, self.step, PROOF_FRACTION), self.step, self.n_steps)
         stage["J"] = J
         stage["todo"] = self.todo(rays, k, J)
         return stage["todo"]
 
-    def todo(self, rays: np.ndarray, k: np.ndarray, ahead: np.ndarray | int = 0) -> np.ndarray:
+    def todo(self, rays: np.ndarray, k: np.ndarray, ahead: np.ndarray) -> np.ndarray:
         """(M, P) bool: the pairs to evaluate at grid index k of each ray, to prove it clear
         ``ahead`` steps on (those whose proof ends before k + ahead)."""
         return self.clear[rays] < (k + ahead)[:, None]
@@ -529,13 +522,10 @@ def _rows(ok: np.ndarray, pick: np.ndarray) -> np.ndarray:
 def _subset(res: FeasibilityResult, mask: np.ndarray, distances: bool = True) -> FeasibilityResult:
     """The rows ``mask`` of a result (only the parts the safe distance reads; the pair
     distances only with ``distances``)."""
-    from dataclasses import replace
-
-    from ..model.feasibility import LegState
+    from dataclasses import fields, replace
 
     legs = res.legs
-    L = LegState(*(None if getattr(legs, f) is None else getattr(legs, f)[mask]
-                   for f in ("axis_distance", "rho", "s2_s7", "spherical", "ik_ok", "normal", "link2", "link3")))
+    L = replace(legs, **{f.name: getattr(legs, f.name)[mask] for f in fields(legs) if getattr(legs, f.name) is not None})
     d = res.distances if distances else None
     if d is not None:
         # distances were computed only for kinematically feasible rows, which include every ok row
