@@ -74,6 +74,19 @@ def beta_argument(args, params_or_robot, flag: str = "--beta-deg", hold_beta2: b
     return check_beta(p, angles_deg(flag, values), flag, hold_beta2=hold_beta2)
 
 
+def add_pose_arguments(p, beta_help: str) -> None:
+    """``--position-mm``, ``--rpy-deg`` and one of ``--beta-deg`` / ``--gripper-mm``: the pose
+    of ik and dynamics pose, read back by :func:`pose_arguments`."""
+    p.add_argument("--position-mm", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
+                   help="position of the platform centre O' in the base frame (mm)")
+    p.add_argument("--rpy-deg", nargs=3, type=float, default=[0.0, 0.0, 0.0], metavar=("R", "P", "Y"),
+                   help="roll, pitch, yaw (deg), Q = Rz(yaw) Ry(pitch) Rx(roll) (default: 0 0 0)")
+    red = p.add_mutually_exclusive_group()
+    red.add_argument("--beta-deg", nargs=3, type=float, metavar=("B1", "B2", "B3"), help=beta_help)
+    red.add_argument("--gripper-mm", nargs=2, type=float, metavar=("D1", "D3"),
+                     help="finger openings delta_1, delta_3 (mm, eq. 40; sets with a gripper only)")
+
+
 def pose_arguments(args, params):
     """(p (3,) m, rpy (3,) rad, Q, beta (3,) rad) of ``--position-mm``, ``--rpy-deg`` and one of
     ``--beta-deg`` / ``--gripper-mm`` (or the set's beta): the one pose parsing of ik and dynamics."""

@@ -17,7 +17,7 @@ from ..io import OutputSet
 from ..model.configuration import solve_pose
 from ..model.loading import load_robot
 from ..parameters import load_parameters
-from .common import add_params_argument, dumps, finite, pose_arguments
+from .common import add_params_argument, add_pose_arguments, dumps, finite, pose_arguments
 
 GRIDS = {  # --grid presets: translational step (mm), orientational step (deg), leg-angle step (deg)
     "coarse": (100.0, 30.0, 30.0),
@@ -31,15 +31,7 @@ def register(sub) -> None:
     dsub = p.add_subparsers(dest="dynamics_command", required=True)
     po = dsub.add_parser("pose", help="dynamic quantities of one pose")
     add_params_argument(po)
-    po.add_argument("--position-mm", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
-                    help="position of the platform centre O' in the base frame (mm)")
-    po.add_argument("--rpy-deg", nargs=3, type=float, default=[0.0, 0.0, 0.0], metavar=("R", "P", "Y"),
-                    help="roll, pitch, yaw (deg), Q = Rz(yaw) Ry(pitch) Rx(roll) (default: 0 0 0)")
-    red = po.add_mutually_exclusive_group()
-    red.add_argument("--beta-deg", nargs=3, type=float, metavar=("B1", "B2", "B3"),
-                     help="redundant angles beta_i (deg; default: the parameter set's beta)")
-    red.add_argument("--gripper-mm", nargs=2, type=float, metavar=("D1", "D3"),
-                     help="finger openings delta_1, delta_3 (mm, eq. 40; sets with a gripper only)")
+    add_pose_arguments(po, "redundant angles beta_i (deg; default: the parameter set's beta)")
     po.add_argument("--mounting", choices=MOUNTINGS, default="upright",
                     help="upright (gravity -z) or inverted (hung from a gantry, gravity +z; paper Fig. 14)")
     po.add_argument("--json", action="store_true", help="print JSON (SI units)")

@@ -13,22 +13,14 @@ from ..kinematics.redundancy import gripper_openings
 from ..model.configuration import solve_pose
 from ..model.loading import load_robot
 from ..parameters import load_parameters
-from .common import add_params_argument, dumps, pose_arguments
+from .common import add_params_argument, add_pose_arguments, dumps, pose_arguments
 
 
 def register(sub) -> None:
     p = sub.add_parser("ik", help="inverse kinematics: motor angles and tree configuration of a platform pose")
     add_params_argument(p)
-    p.add_argument("--position-mm", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
-                   help="position of the platform centre O' in the base frame (mm)")
-    p.add_argument("--rpy-deg", nargs=3, type=float, default=[0.0, 0.0, 0.0], metavar=("R", "P", "Y"),
-                   help="roll, pitch, yaw (deg), Q = Rz(yaw) Ry(pitch) Rx(roll) (default: 0 0 0)")
-    red = p.add_mutually_exclusive_group()
-    red.add_argument("--beta-deg", nargs=3, type=float, metavar=("B1", "B2", "B3"),
-                     help="redundant angles beta_i (deg; default: the parameter set's beta); within the set's "
+    add_pose_arguments(p, "redundant angles beta_i (deg; default: the parameter set's beta); within the set's "
                           "beta_limits, and with a gripper (prototype) beta_2 is held at gripper.beta_2 (90 deg)")
-    red.add_argument("--gripper-mm", nargs=2, type=float, metavar=("D1", "D3"),
-                     help="finger openings delta_1, delta_3 (mm, eq. 40; sets with a gripper only)")
     p.add_argument("--branch", default="/".join(BRANCHES[0]), metavar="B",
                    help="leg branch theta1/elbow/five-bar for all legs: +/outer/p (default, the working mode), "
                         "+/inner/p, ..., -/inner/x; elbow outer/inner: side of the line F_i S_i, five-bar p/x: "
