@@ -285,27 +285,51 @@ def test_fast_routes_equal_the_reference(robot, route):
 
 
 def test_compiled_kernels_equal_their_python_originals(robot_proto):
-    """numba's compilation changes nothing: each kernel = its Python original (py_func)."""
+    """numba's compilation changes nothing: the two stage kernels = their Python originals (py_func)
+    on the same packed tables, off the manifold too (the residual)."""
     from sixplusthree.dynamics import kernels
 
     if not kernels.HAVE_NUMBA:
         pytest.skip("numba not installed")
     d = ActuatedDynamics(robot_proto, route="compiled")
+    t = d._tables
     q = random_configurations(robot_proto, 1, seed=43)[0]
+    q[robot_proto.passive_v[0]] += 1e-3
     model, data = d.model, d.data
-    pin.computeJointJacobians(model, data, q)
-    H1, P2 = d._cut_frames()
-    M, g = pin.crba(model, data, q), pin.computeGeneralizedGravity(model, data, q)
-    args = (data.J, H1, P2, d._D, d._row_cut, d._row_axis, d._E, d.act, d.pas, M, g)
-    out_c, out_p = kernels.position_terms(*args), kernels.position_terms.py_func(*args)
-    for x, y in zip(out_c, out_p):
-        assert np.abs(x - y).max() <= 1e-13 * max(1.0, np.abs(y).max())
-    Jc, G, Jinv = out_c[:3]
-    v = G @ np.linspace(-1, 1, 9)
-    pin.computeJointJacobiansTimeVariation(model, data, q, v)
-    nle = pin.nonLinearEffects(model, data, q, v)
-    args = (data.J, data.dJ, H1, P2, d._D, d._row_cut, d._row_axis, d._m1, d._m2, d._E, v, Jinv, G, M, nle, g, d.pas)
-    assert np.abs(kernels.velocity_terms(*args) - kernels.velocity_terms.py_func(*args)).max() < 1e-13
+    M = pin.crba(model, data, q)
+    th, tau, w = np.linspace(-1, 1, 9), np.linspace(2, -1, 9), np.array([1.0, -2.0, 3.0, 0.1, 0.2, -0.3])
+    out, W0 = {}, t.W.copy()
+    for name, pos, vel in (("compiled", kernels.stage_position, kernels.stage_velocity),
+                           ("python", kernels.stage_position.py_func, kernels.stage_velocity.py_func)):
+        t.W[:] = W0
+        res = pos(q, M, th, t.I, t.W)
+        vel(q, M, pin.nonLinearEffects(model, data, q, t.v), tau, w, t.I, t.W)
+        out[name] = (res, t.Jc.copy(), t.G.copy(), t.Ma.copy(), t.Jp.copy(), t.cb.copy(), t.acc.copy())
+    assert out["compiled"][0] > 1e-5  # off the manifold
+    for x, y in zip(out["compiled"], out["python"]):
+        assert np.abs(np.asarray(x) - np.asarray(y)).max() <= 1e-13 * max(1.0, np.abs(y).max())
+
+
+def test_compiled_stage_equals_the_reference_acceleration(robot):
+    """ActuatedDynamics.stage (compiled route: the loops' joints placed in the kernel, crba and
+    nonLinearEffects only from Pinocchio) and terms_acceleration on its stage_terms give the
+    reference route's theta'' with a wrench, and the residual of closure_residual."""
+    from sixplusthree.dynamics import kernels
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    fast, ref = ActuatedDynamics(robot, route="compiled"), ActuatedDynamics(robot, route="reference")
+    assert fast.route == "compiled"
+    rng = np.random.default_rng(45)
+    data = robot.create_data()
+    for q in random_configurations(robot, 3, seed=45):
+        th, tau, w = rng.normal(size=9), rng.normal(size=9), rng.normal(size=6)
+        a_ref = ref.acceleration(q, th, tau, w)
+        scale = np.abs(a_ref).max()
+        assert np.abs(fast.stage(q, th, tau, w) - a_ref).max() <= 1e-12 * scale
+        assert abs(fast.residual - np.abs(closure_residual(robot, data, q, jacobian=False)).max()) < 1e-15
+        fast.stage(q, th, np.zeros(9), None)
+        assert np.abs(fast.terms_acceleration(fast.stage_terms(), tau, w) - a_ref).max() <= 1e-12 * scale
 
 
 def test_compiled_reflected_inertia_equals_the_numpy_one(robot):

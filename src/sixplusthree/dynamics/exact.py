@@ -67,6 +67,113 @@ def closure_drift(robot: Robot, model: pin.Model, data: pin.Data, q: np.ndarray,
     return np.concatenate(out)[robot.row_mask]
 
 
+_JOINT_TYPES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2, "JointModelFreeFlyer": 3}
+
+
+def _se3_row(M: pin.SE3) -> list[float]:
+    return [*np.asarray(M.rotation, dtype=float).ravel(), *np.asarray(M.translation, dtype=float)]
+
+
+class StageTables:
+    """The model as the compiled stage reads it (:func:`.kernels.stage_position`), packed into
+    one int64 array ``I`` and one float64 array ``W`` (layout: the slot constants of
+    :mod:`.kernels`), with numpy views of the results in ``W``: ``Jc``, ``G``, ``Ma``, ``cb``
+    (c_a + g_a), ``Jp``, ``v``, ``acc``, ``e``.
+
+    The "chain" is every joint that carries a cut frame or the platform frame, with its
+    ancestors; :meth:`build` returns None when one of them is not RX, RY, RZ or a free flyer on
+    the world, or the closure rows are not square in the passive joints."""
+
+    def __init__(self, I: np.ndarray, W: np.ndarray, views: dict):
+        self.I, self.W = I, W
+        for k, v in views.items():
+            setattr(self, k, v)
+
+    @classmethod
+    def build(cls, robot: Robot, model: pin.Model, rows: np.ndarray) -> StageTables | None:
+        """The tables of the robot's closures (``rows``: the kept rows, 3 k + axis)."""
+        from . import kernels as K
+
+        cut_joints = [(model.frames[c.frame1_id].parentJoint, model.frames[c.frame2_id].parentJoint)
+                      for c in robot.closures]
+        pf_frame = model.frames[robot.platform_frame]
+
+        def support(j):
+            out = []
+            while j > 0:
+                out.append(j)
+                j = model.parents[j]
+            return out
+
+        chain = sorted({a for pair in cut_joints for j in pair for a in support(j)} | set(support(pf_frame.parentJoint)))
+        local = {j: n for n, j in enumerate(chain)}
+        chain_i, chain_f = [], []
+        for j in chain:
+            kind = _JOINT_TYPES.get(model.joints[j].shortname())
+            par = model.parents[j]
+            if kind is None or (kind == 3 and par != 0):
+                return None
+            chain_i.append([local[par] if par > 0 else -1, kind, model.joints[j].idx_q, model.joints[j].idx_v])
+            chain_f.append(_se3_row(model.jointPlacements[j]))
+        act = np.asarray(robot.actuated_v, dtype=np.int64)
+        pas = np.asarray(robot.passive_v, dtype=np.int64)
+        if len(rows) != len(pas):
+            return None
+
+        def dofs(j):
+            return 6 if model.joints[j].shortname() == "JointModelFreeFlyer" else 1
+
+        rows_i, ent_i, ent_c = [], [], []
+        for flat in rows:
+            k = int(flat) // 3
+            s1, s2 = set(support(cut_joints[k][0])), set(support(cut_joints[k][1]))
+            rows_i.append([k, int(flat) % 3, len(ent_i)])
+            for j, sign in [(j, 1.0) for j in sorted(s2 - s1)] + [(j, -1.0) for j in sorted(s1 - s2)]:
+                for d in range(dofs(j)):
+                    ent_i.append([local[j], d, model.joints[j].idx_v + d])
+                    ent_c.append(sign)
+        pf_i = [[local[j], d, model.joints[j].idx_v + d] for j in support(pf_frame.parentJoint) for d in range(dofs(j))]
+        frame_i = [[local.get(a, -1), local.get(b, -1)] for a, b in cut_joints]
+        frame_f = [_se3_row(model.frames[c.frame1_id].placement) + _se3_row(model.frames[c.frame2_id].placement)
+                   for c in robot.closures]
+        pff = _se3_row(pf_frame.placement) + [float(local.get(pf_frame.parentJoint, -1))]
+        nch, ncut, nr, nv, na, npas, nent = len(chain), len(cut_joints), len(rows), model.nv, len(act), len(pas), len(ent_i)
+        ints = [(K._O_CHAIN, chain_i, 4), (K._O_CUT, frame_i, 2), (K._O_ROW, rows_i, 3), (K._O_ENT, ent_i, 3),
+                (K._O_ACT, act, 1), (K._O_PAS, pas, 1), (K._O_PIV, np.zeros(npas), 1), (K._O_PIVA, np.zeros(na), 1),
+                (K._O_PF, pf_i, 3)]
+        floats = [(K._W_CHAINF, np.ravel(chain_f)), (K._W_CUTF, np.ravel(frame_f)), (K._W_ENTC, ent_c),
+                  (K._W_PFF, pff), (K._W_RW, nch * 9), (K._W_TW, nch * 3), (K._W_R1, ncut * 9), (K._W_P1, ncut * 3),
+                  (K._W_P2, ncut * 3), (K._W_E, nr), (K._W_JC, nr * nv), (K._W_LU, nr * npas), (K._W_X, nr * na),
+                  (K._W_G, nv * na), (K._W_MG, nv * na), (K._W_MA, na * na), (K._W_V, nv), (K._W_ACC, na),
+                  (K._W_CB, na), (K._W_JP, 6 * nv), (K._W_KIN, nch * 12), (K._W_GAM, npas), (K._W_H, nv),
+                  (K._W_LUA, na * na), (K._W_RHS, na)]
+        head = np.zeros(K._NH, dtype=np.int64)
+        head[[K._NCH, K._NCUT, K._NR, K._NV, K._NA, K._NPAS, K._NENT, K._NPF]] = nch, ncut, nr, nv, na, npas, nent, len(pf_i)
+        parts, o = [head], K._NH
+        for slot, x, _ in ints:
+            x = np.asarray(x, dtype=np.int64).ravel()
+            head[slot] = o
+            parts.append(x)
+            o += len(x)
+        I = np.concatenate(parts)
+        I[: K._NH] = head
+        wparts, o = [], 0
+        for slot, x in floats:
+            x = np.zeros(x) if isinstance(x, int) else np.asarray(x, dtype=float).ravel()
+            I[slot] = o
+            wparts.append(x)
+            o += len(x)
+        W = np.concatenate(wparts)
+
+        def view(slot, *shape):
+            n = int(np.prod(shape))
+            return W[I[slot]: I[slot] + n].reshape(shape)
+
+        views = dict(Jc=view(K._W_JC, nr, nv), G=view(K._W_G, nv, na), Ma=view(K._W_MA, na, na), cb=view(K._W_CB, na),
+                     Jp=view(K._W_JP, 6, nv), v=view(K._W_V, nv), acc=view(K._W_ACC, na), e=view(K._W_E, nr))
+        return cls(I, W, views)
+
+
 class ActuatedDynamics:
     """Exact 9 x 9 dynamics of the robot in the motor coordinates (see the module doc), with its
     own copy of the model (gravity of ``mounting``) and preallocated data.
@@ -118,6 +225,12 @@ class ActuatedDynamics:
         self._zero_nv = np.zeros(model.nv)
         self._zero_jp = np.zeros((6, model.nv))
         self._zero_w = np.zeros(6)
+        self._zero_a = np.zeros(len(self.act))
+        self._red_v = np.asarray(robot.redundant_v, dtype=np.int64)
+        if self.route == "compiled":
+            self._tables = StageTables.build(robot, model, rows)
+            if self._tables is None:  # a cut frame on a joint the kernels do not place
+                self.route = "numpy"
 
     def evaluate(self, q: np.ndarray, theta_dot: np.ndarray) -> ActuatedTerms:
         """M_a, c_a, g_a and G at the assembled configuration q with motor velocities theta'."""
@@ -135,57 +248,72 @@ class ActuatedDynamics:
         P2 = np.array([upd(model, data, f).translation for f in self._f2])
         return H1, P2
 
+    def _position(self, q: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
+        """crba and :func:`.kernels.stage_position` at q: M, with Jc, G, M_a, Jp, v = G theta' and
+        the residual in the tables (:attr:`residual`)."""
+        t = self._tables
+        M = pin.crba(self.model, self.data, q)
+        self.residual = self._kernels.stage_position(q, M, theta_dot, t.I, t.W)
+        return M
+
+    def _velocity(self, q: np.ndarray, M: np.ndarray, tau: np.ndarray, w: np.ndarray) -> None:
+        """nonLinearEffects at (q, v) and :func:`.kernels.stage_velocity`: theta'' for tau and
+        the wrench w into the tables' ``acc``, the bias c_a + g_a into ``cb``."""
+        t = self._tables
+        nle = pin.nonLinearEffects(self.model, self.data, q, t.v)
+        self._kernels.stage_velocity(q, M, nle, tau, w, t.I, t.W)
+
     def _evaluate_compiled(self, q: np.ndarray, theta_dot: np.ndarray) -> ActuatedTerms:
-        model, data, k = self.model, self.data, self._kernels
-        pin.computeJointJacobians(model, data, q)
-        H1, P2 = self._cut_frames()
-        J = data.J
-        Jp = pin.getFrameJacobian(model, data, self.robot.platform_frame, _LWA)
-        M = pin.crba(model, data, q)
-        g = pin.computeGeneralizedGravity(model, data, q)
-        Jc, G, Jinv, Ma, ga, e = k.position_terms(J, H1, P2, self._D, self._row_cut, self._row_axis, self._E,
-                                                  self.act, self.pas, M, g)
-        self.residual = float(np.abs(e).max())
-        self._cache_q, self._cache = np.array(q, dtype=float), (Jc, G, M, Jp)
+        t = self._tables
         theta_dot = np.asarray(theta_dot, dtype=float)
+        M = self._position(q, theta_dot)
+        g = pin.computeGeneralizedGravity(self.model, self.data, q)
+        G, Ma = t.G.copy(), t.Ma.copy()
+        self._cache_q, self._cache = np.array(q, dtype=float), (t.Jc.copy(), G, M, t.Jp.copy())
+        self._cache_Ma = Ma
+        ga = G.T @ g
         if not theta_dot.any():
             return ActuatedTerms(Ma, np.zeros(len(self.act)), ga, G)
-        v = G @ theta_dot
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        nle = pin.nonLinearEffects(model, data, q, v)
-        ca = k.velocity_terms(data.J, data.dJ, H1, P2, self._D, self._row_cut, self._row_axis, self._m1, self._m2,
-                              self._E, v, Jinv, G, M, nle, g, self.pas)
-        return ActuatedTerms(Ma, ca, ga, G)
+        self._velocity(q, M, self._zero_a, self._zero_w)
+        return ActuatedTerms(Ma, t.cb - ga, ga, G)
 
-    def stage_acceleration(self, q: np.ndarray, theta_dot: np.ndarray, tau: np.ndarray,
-                           wrench: np.ndarray | None) -> np.ndarray:
-        """theta'' (9,) of M_a theta'' + c_a + g_a = tau + G^T Jp^T w at the assembled q, the
-        simulator's stage, in two kernel calls (compiled route; the other routes go through
-        :meth:`evaluate`), with the cut points p2 taken as p1 (q assembled: they differ by the
-        closure residual, ~1e-16 m). ``tau`` the motor torques minus friction (N m), ``wrench`` (6,) or None.
-        g_a enters through nonLinearEffects (so a model with zero gravity gives none)."""
+    def stage(self, q: np.ndarray, theta_dot: np.ndarray, tau: np.ndarray, wrench: np.ndarray | None = None,
+              jacobian: bool = False) -> np.ndarray:
+        """theta'' (9,) of M_a theta'' + c_a + g_a = tau + G^T Jp^T w at the assembled q: the
+        simulator's stage (compiled route: crba, two Pinocchio kinematic calls and two kernels;
+        the other routes go through :meth:`evaluate`). ``tau`` the motor torques minus friction
+        (N m), ``wrench`` (6,) or None; g_a enters through nonLinearEffects (a model with zero
+        gravity gives none). Afterwards :attr:`residual` is the closure residual of q (m) and
+        :meth:`stage_terms` the terms of this stage (``jacobian`` is for the other routes, which
+        compute the platform Jacobian anyway)."""
         if self.route != "compiled":
             t = self.evaluate(q, theta_dot)
             rhs = tau - t.c - t.g
             if wrench is not None:
                 rhs = rhs + t.G.T @ (self._cache[3].T @ wrench)
+            self._stage_terms = (t.M, t.c + t.g, t.G, self._cache[3])
             return np.linalg.solve(t.M, rhs)
-        model, data, k = self.model, self.data, self._kernels
-        pin.computeJointJacobians(model, data, q)
-        # q is assembled (the caller's contract): p2 = p1 to rounding, so the frames c2 are not read
-        upd = pin.updateFramePlacement
-        H1 = np.array([upd(model, data, f).homogeneous for f in self._f1])
-        P2 = np.ascontiguousarray(H1[:, :3, 3])
-        M = pin.crba(model, data, q)
-        Jc, G, Jinv, Ma, _, e = k.position_terms(data.J, H1, P2, self._D, self._row_cut, self._row_axis, self._E,
-                                                 self.act, self.pas, M, self._zero_nv)
-        Jp = pin.getFrameJacobian(model, data, self.robot.platform_frame, _LWA) if wrench is not None else self._zero_jp
-        v = G @ theta_dot
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        nle = pin.nonLinearEffects(model, data, q, v)
-        return k.stage_acceleration(data.J, data.dJ, H1, P2, self._D, self._row_cut, self._row_axis, self._m1,
-                                    self._m2, self._E, v, Jinv, G, M, nle, self.pas, Ma, tau, Jp,
-                                    self._zero_w if wrench is None else wrench)
+        M = self._position(q, theta_dot)
+        self._velocity(q, M, tau, self._zero_w if wrench is None else wrench)
+        return self._tables.acc.copy()
+
+    def stage_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(M_a, cb = c_a + g_a, G, Jp) of the last :meth:`stage`, as copies;
+        :meth:`terms_acceleration` turns them into theta'' for any torque."""
+        if self.route != "compiled":
+            return self._stage_terms
+        t = self._tables
+        return t.Ma.copy(), t.cb.copy(), t.G.copy(), t.Jp.copy()
+
+    def terms_acceleration(self, terms: tuple, tau: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
+        """theta'' = M_a^-1 (tau - cb + G^T Jp^T w) from :meth:`stage_terms` (one small kernel)."""
+        Ma, cb, G, Jp = terms
+        if self.route != "compiled":
+            rhs = tau - cb
+            if wrench is not None:
+                rhs = rhs + G.T @ (Jp.T @ wrench)
+            return np.linalg.solve(Ma, rhs)
+        return self._kernels.terms_acceleration(Ma, cb, tau, G, Jp, self._zero_w if wrench is None else wrench)
 
     def _evaluate_numpy(self, q: np.ndarray, theta_dot: np.ndarray) -> ActuatedTerms:
         model, data = self.model, self.data
@@ -264,8 +392,8 @@ class ActuatedDynamics:
         if self._cache_q is None or not np.array_equal(self._cache_q, q):
             self.evaluate(q, np.zeros(9))
         Jc, G, M, Jp = self._cache
-        if beta_held and self.route == "compiled" and Jc.shape[0] + len(self.robot.redundant_v) + 6 == self._nv:
-            return self._kernels.reflected_beta_held(Jc, Jp, M, self.robot.redundant_v.astype(np.int64))
+        if beta_held and self.route == "compiled" and len(self.robot.redundant_v) + 6 == len(self.act):
+            return self._kernels.reflected_from_actuated(G, self._cache_Ma, Jp, self._red_v)
         return lambda_from_terms(self.robot, Jc, G, M, Jp, beta_held)
 
     def platform_jacobian(self, q: np.ndarray) -> np.ndarray:

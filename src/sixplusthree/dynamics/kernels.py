@@ -1,32 +1,34 @@
 """Compiled kernels of the exact actuated dynamics (:mod:`.exact`, route "compiled").
 
-The small linear algebra of one evaluation (closure Jacobian from the joint Jacobians, G, M_a,
-g_a, the closure drift gamma and c_a) is some forty numpy calls of a few microseconds each when
-written with numpy; here it is two loops compiled by numba (:mod:`sixplusthree.jit`, optional): one
-call each. Pinocchio's C++ algorithms (computeJointJacobians, crba, computeGeneralizedGravity,
-computeJointJacobiansTimeVariation, nonLinearEffects) fill the inputs.
+One evaluation of the actuated terms (closure Jacobian, G, M_a, the closure drift gamma, c_a) is
+some forty numpy calls of a few microseconds each when written with numpy; here it is two
+kernels compiled by numba (:mod:`sixplusthree.jit`, optional) around Pinocchio's crba and
+nonLinearEffects: :func:`stage_position` (the placements of the loops' joints from q, the
+closure Jacobian by its non-zero entries, one LU of Jc[:, passive], G, M_a, the platform
+Jacobian) and :func:`stage_velocity` (the joints' velocities and bias accelerations, gamma, the
+bias G' theta', c_a + g_a and theta'').
 
 Without numba the functions are plain Python (``HAVE_NUMBA`` False) and :class:`.exact.
 ActuatedDynamics` uses its numpy batch route instead; the tests check that the compiled kernels,
-their Python originals and the numpy routes agree to rounding.
+their Python originals and the numpy and reference routes agree to rounding.
 
-Notation (see :mod:`.closure`): J (6 x nvE) Pinocchio's WORLD joint Jacobian [linear; angular],
-dJ its time derivative, for cut k with frames c1 (on joint j1) and c2 (on j2), R1 and p1 the
-placement of c1, p2 the origin of c2, m1, m2 the support masks of j1, j2 over the nvE columns.
-Row r of the closure Jacobian is axis i of frame c1 of cut k:
-Jc[r] = R1[:, i]^T [I, -[p2]x] ((m2 - m1) * J)  (exact, assembled or not), and
-gamma[r] = R1[:, i]^T ([I, -[p2]x] ((m2 - m1) * dJ) v + (w2 - w1) x v_p), with w_b the angular
-velocity of body b and v_p the velocity of the body-2 point at p2 (the classical accelerations
-of the two coincident points, as :func:`.exact.closure_drift`).
+Notation (see :mod:`.closure`): for cut k with frames c1 (on joint j1) and c2 (on j2), R1 and p1
+the placement of c1, p2 the origin of c2. Row r of the closure Jacobian is axis i of frame c1:
+Jc[r] = R1[:, i]^T (velocity of the body-2 point at p2 - velocity of the body-1 point at p2)
+per unit joint velocity (exact, assembled or not), and gamma[r] = R1[:, i]^T (a2 - a1) with a1,
+a2 the classical accelerations of the two frame origins at zero joint acceleration (as
+:func:`.exact.closure_drift`).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from ..jit import HAVE_NUMBA, jit
 
-__all__ = ["HAVE_NUMBA", "position_terms", "velocity_terms", "solve"]
+__all__ = ["HAVE_NUMBA", "solve", "stage_position", "stage_velocity", "terms_acceleration", "reflected_from_actuated"]
 
 
 @jit
@@ -55,18 +57,6 @@ def _mtm(A, B):
                 for j in range(p):
                     C[i, j] += a * B[k, j]
     return C
-
-
-@jit
-def _mv(A, x):
-    n, m = A.shape
-    y = np.zeros(n)
-    for i in range(n):
-        s = 0.0
-        for k in range(m):
-            s += A[i, k] * x[k]
-        y[i] = s
-    return y
 
 
 @jit
@@ -120,142 +110,441 @@ def _lu_solve(A, B):
 
 
 @jit
-def _point_map(H1, P2, row_cut, row_axis):
-    """A (rows, 6): row r = R1[:, i]^T [I, -[p2]x] of its cut (H1 (cuts, 4, 4) placements of c1)."""
-    n = row_cut.shape[0]
-    A = np.empty((n, 6))
-    for r in range(n):
-        k = row_cut[r]
-        i = row_axis[r]
-        c0, c1, c2 = H1[k, 0, i], H1[k, 1, i], H1[k, 2, i]
-        p0, p1, p2 = P2[k, 0], P2[k, 1], P2[k, 2]
-        A[r, 0] = c0
-        A[r, 1] = c1
-        A[r, 2] = c2
-        # -c^T [p]x = -(c x p)^T
-        A[r, 3] = -(c1 * p2 - c2 * p1)
-        A[r, 4] = -(c2 * p0 - c0 * p2)
-        A[r, 5] = -(c0 * p1 - c1 * p0)
-    return A
+def solve(A, b):
+    """x with A x = b (small dense, LU with partial pivoting)."""
+    return _lu_solve(A, b.reshape(-1, 1))[:, 0]
+
+
+# ---- the simulator's stage: the loops' joints placed from q, sparse closure rows, one LU -------
+#
+# :func:`stage_position` and :func:`stage_velocity` read the model from two packed arrays built
+# once by ``exact.StageTables`` (numba's dispatch costs per argument, and an array returned from
+# a kernel costs more than the arithmetic here): I (int64) holds the sizes, the offsets and the
+# integer tables, W (float64) the constant placements and every work array (read from Python
+# through views). The joints are the "chain": every joint that carries a cut frame or the
+# platform frame, and their ancestors, revolute about a joint axis (RX, RY, RZ) or a free flyer
+# on the world; their placements, velocities and bias accelerations are computed here, so a
+# stage needs only crba and nonLinearEffects from Pinocchio.
+
+_RX, _RY, _RZ, _FREE = 0, 1, 2, 3
+# I[0:_NH]: sizes, then the offsets of the tables in I and W
+_NCH, _NCUT, _NR, _NV, _NA, _NPAS, _NENT, _NPF = range(8)
+(_O_CHAIN, _O_CUT, _O_ROW, _O_ENT, _O_ACT, _O_PAS, _O_PIV, _O_PIVA, _O_PF,
+ _W_CHAINF, _W_CUTF, _W_ENTC, _W_PFF, _W_RW, _W_TW, _W_R1, _W_P1, _W_P2, _W_E, _W_JC, _W_LU, _W_X, _W_G, _W_MG,
+ _W_MA, _W_V, _W_ACC, _W_CB, _W_JP, _W_KIN, _W_GAM, _W_H, _W_LUA, _W_RHS) = range(8, 42)
+_NH = 42
 
 
 @jit
-def position_terms(J, H1, P2, D, row_cut, row_axis, E, act, pas, M, g):
-    """(Jc (rows, nv), G (nv, 9), Jinv (rows, rows) = Jc[:, pas]^-1, M_a, g_a, e (rows,)) at q.
+def _lu_factor(a, piv):
+    """In-place LU with partial pivoting of a (n, n): a holds L (unit, below) and U, piv the row
+    exchanges (LAPACK's getrf convention). Raises LinAlgError on an exactly singular matrix."""
+    n = a.shape[0]
+    for c in range(n):
+        p = c
+        best = abs(a[c, c])
+        for r in range(c + 1, n):
+            if abs(a[r, c]) > best:
+                best = abs(a[r, c])
+                p = r
+        if best == 0.0:
+            raise np.linalg.LinAlgError("singular matrix")
+        piv[c] = p
+        if p != c:
+            for j in range(n):
+                a[c, j], a[p, j] = a[p, j], a[c, j]
+        inv = 1.0 / a[c, c]
+        for r in range(c + 1, n):
+            f = a[r, c]
+            if f != 0.0:
+                f *= inv
+                a[r, c] = f
+                for j in range(c + 1, n):
+                    a[r, j] -= f * a[c, j]
 
-    D (rows, nvE) = m2 - m1 of each row's cut; E (nvE, nv) folds mimic columns; e the closure
-    residual R1^T (p2 - p1) of :func:`~sixplusthree.model.assembly.closure_residual`."""
-    A = _point_map(H1, P2, row_cut, row_axis)
-    Jc = _mm(_mm(A, J) * D, E)
-    nr = Jc.shape[0]
-    na, npas = act.shape[0], pas.shape[0]
-    nv = Jc.shape[1]
-    Jp = np.empty((nr, npas))
-    Ja = np.empty((nr, na))
+
+@jit
+def _lu_apply(a, piv, x):
+    """Solve in place a_LU X = x (x (n, m)) with the factors of :func:`_lu_factor`."""
+    n, m = x.shape
+    for c in range(n):  # the row exchanges first: the factors' rows are in their final order
+        p = piv[c]
+        if p != c:
+            for j in range(m):
+                x[c, j], x[p, j] = x[p, j], x[c, j]
+    for c in range(n):
+        for r in range(c + 1, n):
+            f = a[r, c]
+            if f != 0.0:
+                for j in range(m):
+                    x[r, j] -= f * x[c, j]
+    for c in range(n - 1, -1, -1):
+        inv = 1.0 / a[c, c]
+        for j in range(m):
+            s = x[c, j]
+            for k in range(c + 1, n):
+                s -= a[c, k] * x[k, j]
+            x[c, j] = s * inv
+
+
+@jit
+def _iv(I, slot, n, m):
+    o = I[slot]
+    return I[o:o + n * m].reshape((n, m))
+
+
+@jit
+def _wv(W, I, slot, n, m):
+    o = I[slot]
+    return W[o:o + n * m].reshape((n, m))
+
+
+@jit
+def _place_chain(q, I, W):
+    """World placements (Rw (nch, 9) row-major, tw (nch, 3)) of the chain's joints at q, in W."""
+    nch = I[_NCH]
+    ch = _iv(I, _O_CHAIN, nch, 4)
+    cf = _wv(W, I, _W_CHAINF, nch, 12)
+    Rw = _wv(W, I, _W_RW, nch, 9)
+    tw = _wv(W, I, _W_TW, nch, 3)
+    Rm = np.empty(9)
+    for j in range(nch):
+        par, typ, iq = ch[j, 0], ch[j, 1], ch[j, 2]
+        tm0 = tm1 = tm2 = 0.0
+        if typ == _FREE:
+            tm0, tm1, tm2 = q[iq], q[iq + 1], q[iq + 2]
+            x, y, z, w = q[iq + 3], q[iq + 4], q[iq + 5], q[iq + 6]
+            Rm[0] = 1.0 - 2.0 * (y * y + z * z)
+            Rm[1] = 2.0 * (x * y - z * w)
+            Rm[2] = 2.0 * (x * z + y * w)
+            Rm[3] = 2.0 * (x * y + z * w)
+            Rm[4] = 1.0 - 2.0 * (x * x + z * z)
+            Rm[5] = 2.0 * (y * z - x * w)
+            Rm[6] = 2.0 * (x * z - y * w)
+            Rm[7] = 2.0 * (y * z + x * w)
+            Rm[8] = 1.0 - 2.0 * (x * x + y * y)
+        else:
+            for a in range(9):
+                Rm[a] = 0.0
+            c, s = math.cos(q[iq]), math.sin(q[iq])
+            a1, a2 = (typ + 1) % 3, (typ + 2) % 3
+            Rm[4 * typ] = 1.0
+            Rm[4 * a1] = c
+            Rm[3 * a1 + a2] = -s
+            Rm[3 * a2 + a1] = s
+            Rm[4 * a2] = c
+        # local placement (joint placement * joint motion) in j's slot, then the parent's times it
+        for a in range(3):
+            Rw[j, 3 * a] = cf[j, 3 * a] * Rm[0] + cf[j, 3 * a + 1] * Rm[3] + cf[j, 3 * a + 2] * Rm[6]
+            Rw[j, 3 * a + 1] = cf[j, 3 * a] * Rm[1] + cf[j, 3 * a + 1] * Rm[4] + cf[j, 3 * a + 2] * Rm[7]
+            Rw[j, 3 * a + 2] = cf[j, 3 * a] * Rm[2] + cf[j, 3 * a + 1] * Rm[5] + cf[j, 3 * a + 2] * Rm[8]
+            tw[j, a] = cf[j, 9 + a] + cf[j, 3 * a] * tm0 + cf[j, 3 * a + 1] * tm1 + cf[j, 3 * a + 2] * tm2
+        if par >= 0:
+            _compose(Rw, tw, j, par)
+
+
+@jit
+def _compose(Rw, tw, j, par):
+    """Rw[j], tw[j] (local) <- parent * local."""
+    L = Rw[j].copy()
+    t = tw[j].copy()
+    P = Rw[par]
+    for a in range(3):
+        for b in range(3):
+            Rw[j, 3 * a + b] = P[3 * a] * L[b] + P[3 * a + 1] * L[3 + b] + P[3 * a + 2] * L[6 + b]
+        tw[j, a] = tw[par, a] + P[3 * a] * t[0] + P[3 * a + 1] * t[1] + P[3 * a + 2] * t[2]
+
+
+@jit
+def _frame(Rw, tw, j, ff, o, R, p, k):
+    """R[k] (row-major) and p[k]: the world placement of a frame with placement ff[o:o+12] on
+    chain joint j (-1: the world)."""
+    for a in range(3):
+        if j < 0:
+            p[k, a] = ff[o + 9 + a]
+            for b in range(3):
+                R[k, 3 * a + b] = ff[o + 3 * a + b]
+        else:
+            p[k, a] = tw[j, a] + Rw[j, 3 * a] * ff[o + 9] + Rw[j, 3 * a + 1] * ff[o + 10] + Rw[j, 3 * a + 2] * ff[o + 11]
+            for b in range(3):
+                R[k, 3 * a + b] = Rw[j, 3 * a] * ff[o + b] + Rw[j, 3 * a + 1] * ff[o + 3 + b] + Rw[j, 3 * a + 2] * ff[o + 6 + b]
+
+
+@jit
+def _point_column(Rw, tw, typ, j, dof, x0, x1, x2):
+    """(linear (3), angular (3)) velocity in world axes of the body point at x per unit velocity
+    of dof ``dof`` of chain joint j (a revolute: about its axis; a free flyer: its local twist)."""
+    if typ == _FREE:
+        k = dof % 3
+        u0, u1, u2 = Rw[j, k], Rw[j, 3 + k], Rw[j, 6 + k]  # column k of R
+        if dof < 3:
+            return u0, u1, u2, 0.0, 0.0, 0.0
+        r0, r1, r2 = x0 - tw[j, 0], x1 - tw[j, 1], x2 - tw[j, 2]
+    else:
+        u0, u1, u2 = Rw[j, typ], Rw[j, 3 + typ], Rw[j, 6 + typ]  # the axis
+        r0, r1, r2 = x0 - tw[j, 0], x1 - tw[j, 1], x2 - tw[j, 2]
+    return u1 * r2 - u2 * r1, u2 * r0 - u0 * r2, u0 * r1 - u1 * r0, u0, u1, u2
+
+
+@jit
+def stage_position(q, M, theta_dot, I, W):
+    """The position part of a stage at q (see the section comment): the chain's placements, the
+    cut frames, the closure residual e, the closure Jacobian Jc (rows along the c1 axes, velocity
+    of the c2 point on body 2 minus body 1), the LU of Jc[:, passive], G, M_a = G^T M G, the
+    platform Jacobian Jp (LOCAL_WORLD_ALIGNED) and v = G theta', all in W. Returns max |e| (m)."""
+    nch, ncut, nr, nv, na, npas, nent = I[_NCH], I[_NCUT], I[_NR], I[_NV], I[_NA], I[_NPAS], I[_NENT]
+    _place_chain(q, I, W)
+    ch = _iv(I, _O_CHAIN, nch, 4)
+    cut = _iv(I, _O_CUT, ncut, 2)
+    rows = _iv(I, _O_ROW, nr, 3)
+    ent = _iv(I, _O_ENT, nent, 3)
+    act = I[I[_O_ACT]:I[_O_ACT] + na]
+    pas = I[I[_O_PAS]:I[_O_PAS] + npas]
+    piv = I[I[_O_PIV]:I[_O_PIV] + npas]
+    cutf = _wv(W, I, _W_CUTF, ncut, 24)
+    entc = W[I[_W_ENTC]:I[_W_ENTC] + nent]
+    Rw = _wv(W, I, _W_RW, nch, 9)
+    tw = _wv(W, I, _W_TW, nch, 3)
+    R1 = _wv(W, I, _W_R1, ncut, 9)
+    p1 = _wv(W, I, _W_P1, ncut, 3)
+    p2 = _wv(W, I, _W_P2, ncut, 3)
+    e = W[I[_W_E]:I[_W_E] + nr]
+    Jc = _wv(W, I, _W_JC, nr, nv)
+    LU = _wv(W, I, _W_LU, nr, npas)
+    X = _wv(W, I, _W_X, nr, na)
+    G = _wv(W, I, _W_G, nv, na)
+    MG = _wv(W, I, _W_MG, nv, na)
+    Ma = _wv(W, I, _W_MA, na, na)
+    v = W[I[_W_V]:I[_W_V] + nv]
+    R2 = np.empty((ncut, 9))
+    for k in range(ncut):
+        _frame(Rw, tw, cut[k, 0], cutf[k], 0, R1, p1, k)
+        _frame(Rw, tw, cut[k, 1], cutf[k], 12, R2, p2, k)
+    emax = 0.0
+    for r in range(nr):
+        k, i = rows[r, 0], rows[r, 1]
+        c0, c1, c2 = R1[k, i], R1[k, 3 + i], R1[k, 6 + i]
+        x0, x1, x2 = p2[k, 0], p2[k, 1], p2[k, 2]
+        er = c0 * (x0 - p1[k, 0]) + c1 * (x1 - p1[k, 1]) + c2 * (x2 - p1[k, 2])
+        e[r] = er
+        emax = max(emax, abs(er))
+        for c in range(nv):
+            Jc[r, c] = 0.0
+        for n in range(rows[r, 2], rows[r + 1, 2] if r + 1 < nr else nent):
+            j, dof = ent[n, 0], ent[n, 1]
+            l0, l1, l2, _, _, _ = _point_column(Rw, tw, ch[j, 1], j, dof, x0, x1, x2)
+            Jc[r, ent[n, 2]] += entc[n] * (c0 * l0 + c1 * l1 + c2 * l2)
     for r in range(nr):
         for c in range(npas):
-            Jp[r, c] = Jc[r, pas[c]]
+            LU[r, c] = Jc[r, pas[c]]
         for c in range(na):
-            Ja[r, c] = Jc[r, act[c]]
-    Jinv = _lu_solve(Jp, np.eye(npas))
-    X = _mm(Jinv, Ja)
-    G = np.zeros((nv, na))
+            X[r, c] = Jc[r, act[c]]
+    _lu_factor(LU, piv)
+    _lu_apply(LU, piv, X)
+    for r in range(nv):
+        for c in range(na):
+            G[r, c] = 0.0
     for c in range(na):
         G[act[c], c] = 1.0
     for r in range(npas):
         for c in range(na):
             G[pas[r], c] = -X[r, c]
-    MG = _mm(M, G)
-    Ma = _mtm(G, MG)
-    ga = _mtv(G, g)
-    e = np.empty(nr)
-    for r in range(nr):
-        k, i = row_cut[r], row_axis[r]
-        s = 0.0
-        for j in range(3):
-            s += H1[k, j, i] * (P2[k, j] - H1[k, j, 3])
-        e[r] = s
-    return Jc, G, Jinv, Ma, ga, e
-
-
-@jit
-def velocity_terms(J, dJ, H1, P2, D, row_cut, row_axis, m1, m2, E, v, Jinv, G, M, nle, g, pas):
-    """c_a (9,) = G^T (M G' theta' + nle(q, v) - g(q)) for the admissible v = G theta', with the
-    bias G' theta' (zero on the motors, -Jinv gamma on the passive joints)."""
-    A = _point_map(H1, P2, row_cut, row_axis)
-    ve = _mv(E, v)
-    gamma = _mv(_mm(A, dJ) * D, ve)
-    ncut = m1.shape[0]
-    ncol = ve.shape[0]
-    T = np.empty((ncut, 3))
-    for k in range(ncut):
-        w = np.zeros(3)
-        w2 = np.zeros(3)
-        vo = np.zeros(3)
-        for c in range(ncol):
-            x2 = m2[k, c] * ve[c]
-            x1 = m1[k, c] * ve[c]
-            for j in range(3):
-                w2[j] += J[3 + j, c] * x2
-                w[j] += J[3 + j, c] * (x2 - x1)
-                vo[j] += J[j, c] * x2
-        p = P2[k]
-        vp0 = vo[0] + w2[1] * p[2] - w2[2] * p[1]
-        vp1 = vo[1] + w2[2] * p[0] - w2[0] * p[2]
-        vp2 = vo[2] + w2[0] * p[1] - w2[1] * p[0]
-        T[k, 0] = w[1] * vp2 - w[2] * vp1
-        T[k, 1] = w[2] * vp0 - w[0] * vp2
-        T[k, 2] = w[0] * vp1 - w[1] * vp0
-    for r in range(gamma.shape[0]):
-        k, i = row_cut[r], row_axis[r]
-        gamma[r] += H1[k, 0, i] * T[k, 0] + H1[k, 1, i] * T[k, 1] + H1[k, 2, i] * T[k, 2]
-    a_pas = -_mv(Jinv, gamma)
-    h = nle - g
-    nv = h.shape[0]
+    for r in range(nv):
+        for c in range(na):
+            MG[r, c] = 0.0
+        for k in range(nv):
+            m = M[r, k]
+            if m != 0.0:
+                for c in range(na):
+                    MG[r, c] += m * G[k, c]
+    for i in range(na):
+        for j in range(i, na):
+            s = 0.0
+            for r in range(nv):
+                gi = G[r, i]
+                if gi != 0.0:
+                    s += gi * MG[r, j]
+            Ma[i, j] = s
+            Ma[j, i] = s
     for r in range(nv):
         s = 0.0
-        for c in range(pas.shape[0]):
-            s += M[r, pas[c]] * a_pas[c]
-        h[r] += s
-    return _mtv(G, h)
+        for c in range(na):
+            s += G[r, c] * theta_dot[c]
+        v[r] = s
+    # the platform frame: LOCAL_WORLD_ALIGNED Jacobian over its chain joints
+    npf = I[_NPF]
+    pf = _iv(I, _O_PF, npf, 3)
+    pff = W[I[_W_PFF]:I[_W_PFF] + 13]
+    Jp = _wv(W, I, _W_JP, 6, nv)
+    if npf > 0:
+        jf = int(pff[12])
+        Rp = np.empty((1, 9))
+        pp = np.empty((1, 3))
+        _frame(Rw, tw, jf, pff, 0, Rp, pp, 0)
+        for n in range(npf):
+            j, dof, col = pf[n, 0], pf[n, 1], pf[n, 2]
+            l0, l1, l2, a0, a1, a2 = _point_column(Rw, tw, ch[j, 1], j, dof, pp[0, 0], pp[0, 1], pp[0, 2])
+            Jp[0, col], Jp[1, col], Jp[2, col] = l0, l1, l2
+            Jp[3, col], Jp[4, col], Jp[5, col] = a0, a1, a2
+    return emax
 
 
 @jit
-def stage_acceleration(J, dJ, H1, P2, D, row_cut, row_axis, m1, m2, E, v, Jinv, G, M, nle, pas, Ma, tau, Jp, w):
-    """theta'' (9,) from M_a theta'' = tau - G^T (M G' theta' + nle(q, v)) + G^T Jp^T w: the
-    simulator's stage in one call (nle with the model's gravity, so G^T nle holds g_a; tau the
-    saturated motor torques minus friction; Jp (6, nv) and the wrench w (6,), zero for none)."""
-    zero = np.zeros(nle.shape[0])
-    rhs = tau - velocity_terms(J, dJ, H1, P2, D, row_cut, row_axis, m1, m2, E, v, Jinv, G, M, nle, zero, pas)
-    if w[0] != 0.0 or w[1] != 0.0 or w[2] != 0.0 or w[3] != 0.0 or w[4] != 0.0 or w[5] != 0.0:
-        rhs += _mtv(G, _mtv(Jp, w))
-    return _lu_solve(Ma, rhs.reshape(-1, 1))[:, 0]
-
-
-@jit
-def reflected_beta_held(Jc, Jp, M, red_v):
-    """Lambda (6, 6) = H^T M H, symmetrised, with [Jc; S; Jp] H = [0; 0; I_6] (S selecting the
-    redundant velocities red_v): :func:`.reflected.lambda_from_terms` with beta held."""
-    nr, nv = Jc.shape
-    nb = red_v.shape[0]
-    A = np.zeros((nv, nv))
+def stage_velocity(q, M, nle, tau, w, I, W):
+    """The velocity part of a stage (after :func:`stage_position` at q and Pinocchio's
+    nonLinearEffects at (q, v)): the chain's velocities and bias accelerations (zero joint
+    acceleration), gamma = R1^T (a2 - a1) of the cut frame origins, G' theta' (-Jc[:, pas]^-1 gamma
+    on the passive joints), the bias cb = G^T (M G' theta' + nle) (with the model's gravity in nle,
+    so it holds g_a) and theta'' = M_a^-1 (tau - cb + G^T Jp^T w) in W (w (6,), zero for none)."""
+    nch, ncut, nr, nv, na, npas = I[_NCH], I[_NCUT], I[_NR], I[_NV], I[_NA], I[_NPAS]
+    ch = _iv(I, _O_CHAIN, nch, 4)
+    cut = _iv(I, _O_CUT, ncut, 2)
+    rows = _iv(I, _O_ROW, nr, 3)
+    pas = I[I[_O_PAS]:I[_O_PAS] + npas]
+    piv = I[I[_O_PIV]:I[_O_PIV] + npas]
+    piva = I[I[_O_PIVA]:I[_O_PIVA] + na]
+    Rw = _wv(W, I, _W_RW, nch, 9)
+    tw = _wv(W, I, _W_TW, nch, 3)
+    R1 = _wv(W, I, _W_R1, ncut, 9)
+    p1 = _wv(W, I, _W_P1, ncut, 3)
+    p2 = _wv(W, I, _W_P2, ncut, 3)
+    LU = _wv(W, I, _W_LU, nr, npas)
+    G = _wv(W, I, _W_G, nv, na)
+    Ma = _wv(W, I, _W_MA, na, na)
+    v = W[I[_W_V]:I[_W_V] + nv]
+    acc = W[I[_W_ACC]:I[_W_ACC] + na]
+    cb = W[I[_W_CB]:I[_W_CB] + na]
+    Jp = _wv(W, I, _W_JP, 6, nv)
+    kin = _wv(W, I, _W_KIN, nch, 12)  # omega, v_origin, alpha, a_origin (world)
+    gam = _wv(W, I, _W_GAM, npas, 1)
+    h = W[I[_W_H]:I[_W_H] + nv]
+    LUa = _wv(W, I, _W_LUA, na, na)
+    rhs = _wv(W, I, _W_RHS, na, 1)
+    for j in range(nch):
+        par, typ, iv = ch[j, 0], ch[j, 1], ch[j, 3]
+        if typ == _FREE:  # on the world (checked when the tables are built)
+            wl0, wl1, wl2 = v[iv + 3], v[iv + 4], v[iv + 5]
+            vl0, vl1, vl2 = v[iv], v[iv + 1], v[iv + 2]
+            w0 = Rw[j, 0] * wl0 + Rw[j, 1] * wl1 + Rw[j, 2] * wl2
+            w1 = Rw[j, 3] * wl0 + Rw[j, 4] * wl1 + Rw[j, 5] * wl2
+            w2 = Rw[j, 6] * wl0 + Rw[j, 7] * wl1 + Rw[j, 8] * wl2
+            u0 = Rw[j, 0] * vl0 + Rw[j, 1] * vl1 + Rw[j, 2] * vl2
+            u1 = Rw[j, 3] * vl0 + Rw[j, 4] * vl1 + Rw[j, 5] * vl2
+            u2 = Rw[j, 6] * vl0 + Rw[j, 7] * vl1 + Rw[j, 8] * vl2
+            kin[j, 0], kin[j, 1], kin[j, 2] = w0, w1, w2
+            kin[j, 3], kin[j, 4], kin[j, 5] = u0, u1, u2
+            kin[j, 6], kin[j, 7], kin[j, 8] = 0.0, 0.0, 0.0
+            kin[j, 9], kin[j, 10], kin[j, 11] = w1 * u2 - w2 * u1, w2 * u0 - w0 * u2, w0 * u1 - w1 * u0
+            continue
+        qd = v[iv]
+        a0, a1, a2 = Rw[j, typ] * qd, Rw[j, 3 + typ] * qd, Rw[j, 6 + typ] * qd
+        if par < 0:
+            kin[j, 0], kin[j, 1], kin[j, 2] = a0, a1, a2
+            for c in range(3, 12):
+                kin[j, c] = 0.0
+            continue
+        pw0, pw1, pw2 = kin[par, 0], kin[par, 1], kin[par, 2]
+        r0, r1, r2 = tw[j, 0] - tw[par, 0], tw[j, 1] - tw[par, 1], tw[j, 2] - tw[par, 2]
+        # v_o = v_o,par + w_par x r
+        kin[j, 3] = kin[par, 3] + pw1 * r2 - pw2 * r1
+        kin[j, 4] = kin[par, 4] + pw2 * r0 - pw0 * r2
+        kin[j, 5] = kin[par, 5] + pw0 * r1 - pw1 * r0
+        # a_o = a_o,par + alpha_par x r + w_par x (w_par x r)
+        c0, c1, c2 = pw1 * r2 - pw2 * r1, pw2 * r0 - pw0 * r2, pw0 * r1 - pw1 * r0
+        pa0, pa1, pa2 = kin[par, 6], kin[par, 7], kin[par, 8]
+        kin[j, 9] = kin[par, 9] + pa1 * r2 - pa2 * r1 + pw1 * c2 - pw2 * c1
+        kin[j, 10] = kin[par, 10] + pa2 * r0 - pa0 * r2 + pw2 * c0 - pw0 * c2
+        kin[j, 11] = kin[par, 11] + pa0 * r1 - pa1 * r0 + pw0 * c1 - pw1 * c0
+        # w = w_par + axis qd, alpha = alpha_par + w_par x axis qd
+        kin[j, 0], kin[j, 1], kin[j, 2] = pw0 + a0, pw1 + a1, pw2 + a2
+        kin[j, 6] = pa0 + pw1 * a2 - pw2 * a1
+        kin[j, 7] = pa1 + pw2 * a0 - pw0 * a2
+        kin[j, 8] = pa2 + pw0 * a1 - pw1 * a0
+    # classical accelerations of the cut frame origins, gamma along the c1 axes
+    acut = np.empty((ncut, 6))
+    for k in range(ncut):
+        for side in range(2):
+            j = cut[k, side]
+            x0, x1, x2 = (p1[k, 0], p1[k, 1], p1[k, 2]) if side == 0 else (p2[k, 0], p2[k, 1], p2[k, 2])
+            if j < 0:
+                acut[k, 3 * side], acut[k, 3 * side + 1], acut[k, 3 * side + 2] = 0.0, 0.0, 0.0
+                continue
+            w0, w1, w2 = kin[j, 0], kin[j, 1], kin[j, 2]
+            r0, r1, r2 = x0 - tw[j, 0], x1 - tw[j, 1], x2 - tw[j, 2]
+            c0, c1, c2 = w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0
+            al0, al1, al2 = kin[j, 6], kin[j, 7], kin[j, 8]
+            acut[k, 3 * side] = kin[j, 9] + al1 * r2 - al2 * r1 + w1 * c2 - w2 * c1
+            acut[k, 3 * side + 1] = kin[j, 10] + al2 * r0 - al0 * r2 + w2 * c0 - w0 * c2
+            acut[k, 3 * side + 2] = kin[j, 11] + al0 * r1 - al1 * r0 + w0 * c1 - w1 * c0
     for r in range(nr):
-        for c in range(nv):
-            A[r, c] = Jc[r, c]
-    for i in range(nb):
-        A[nr + i, red_v[i]] = 1.0
-    for r in range(6):
-        for c in range(nv):
-            A[nr + nb + r, c] = Jp[r, c]
-    rhs = np.zeros((nv, 6))
-    for r in range(6):
-        rhs[nr + nb + r, r] = 1.0
-    H = _lu_solve(A, rhs)
-    L = _mtm(H, _mm(M, H))
-    return 0.5 * (L + L.T)
+        k, i = rows[r, 0], rows[r, 1]
+        gam[r, 0] = (R1[k, i] * (acut[k, 3] - acut[k, 0]) + R1[k, 3 + i] * (acut[k, 4] - acut[k, 1])
+                     + R1[k, 6 + i] * (acut[k, 5] - acut[k, 2]))
+    _lu_apply(LU, piv, gam)  # G' theta' on the passive joints = -gam
+    for r in range(nv):
+        s = nle[r]
+        for c in range(npas):
+            s -= M[r, pas[c]] * gam[c, 0]
+        h[r] = s
+    wrench = w[0] != 0.0 or w[1] != 0.0 or w[2] != 0.0 or w[3] != 0.0 or w[4] != 0.0 or w[5] != 0.0
+    for c in range(na):
+        s = 0.0
+        for r in range(nv):
+            s += G[r, c] * h[r]
+        cb[c] = s
+        rhs[c, 0] = tau[c] - s
+    if wrench:
+        for r in range(nv):
+            f = Jp[0, r] * w[0] + Jp[1, r] * w[1] + Jp[2, r] * w[2] + Jp[3, r] * w[3] + Jp[4, r] * w[4] + Jp[5, r] * w[5]
+            if f != 0.0:
+                for c in range(na):
+                    rhs[c, 0] += G[r, c] * f
+    for i in range(na):
+        for j in range(na):
+            LUa[i, j] = Ma[i, j]
+    _lu_factor(LUa, piva)
+    _lu_apply(LUa, piva, rhs)
+    for c in range(na):
+        acc[c] = rhs[c, 0]
 
 
 @jit
-def solve(A, b):
-    """x with A x = b (small dense, LU with partial pivoting)."""
-    return _lu_solve(A, b.reshape(-1, 1))[:, 0]
+def terms_acceleration(Ma, cb, tau, G, Jp, w):
+    """theta'' = M_a^-1 (tau - cb + G^T Jp^T w) from stored terms (w (6,), zero for none)."""
+    na, nv = Ma.shape[0], G.shape[0]
+    rhs = np.empty((na, 1))
+    for c in range(na):
+        rhs[c, 0] = tau[c] - cb[c]
+    if w[0] != 0.0 or w[1] != 0.0 or w[2] != 0.0 or w[3] != 0.0 or w[4] != 0.0 or w[5] != 0.0:
+        f = _mtv(Jp, w)
+        for c in range(na):
+            s = 0.0
+            for r in range(nv):
+                s += G[r, c] * f[r]
+            rhs[c, 0] += s
+    return _lu_solve(Ma, rhs)[:, 0]
+
+
+@jit
+def reflected_from_actuated(G, Ma, Jp, red_v):
+    """Lambda (6, 6) with beta held from the actuated terms: with K = [G[red_v]; Jp G] (9, 9) and
+    Y = K^-1 [0; I_6] (9, 6), the twist map is H = G Y and Lambda = H^T M H = Y^T M_a Y
+    (symmetrised); :func:`reflected_beta_held` without the nv x nv solve."""
+    nv, na = G.shape
+    nb = red_v.shape[0]
+    K = np.zeros((na, na))
+    for i in range(nb):
+        for c in range(na):
+            K[i, c] = G[red_v[i], c]
+    for r in range(6):
+        for c in range(na):
+            s = 0.0
+            for j in range(nv):
+                s += Jp[r, j] * G[j, c]
+            K[nb + r, c] = s
+    rhs = np.zeros((na, 6))
+    for r in range(6):
+        rhs[nb + r, r] = 1.0
+    Y = _lu_solve(K, rhs)
+    L = _mtm(Y, _mm(Ma, Y))
+    return 0.5 * (L + L.T)

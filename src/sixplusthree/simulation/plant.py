@@ -278,14 +278,16 @@ class PinocchioPlant(PlantBase):
         self.gravity = bool(gravity)
         self.dyn = ActuatedDynamics(robot, mounting=mounting, route="fast" if route == "fast" else "reference")
         self._solve = kernels.solve if (route == "fast" and kernels.HAVE_NUMBA) else np.linalg.solve
-        # the inner stages in two kernel calls; gravity through the model's own (zero when off)
-        self._stage = None
+        # compiled route: every stage in ActuatedDynamics.stage (gravity through the model's own,
+        # zero when off), the step-end stage's terms kept for the next step's first stage
+        self._stage_dyn = None
         if route == "fast" and self.dyn.route == "compiled":
             self._stage_dyn = self.dyn
             if not self.gravity:
                 self._stage_dyn = ActuatedDynamics(robot, mounting=mounting, route="compiled")
                 self._stage_dyn.model.gravity = pin.Motion.Zero()
-            self._stage = self._stage_dyn.stage_acceleration
+        self._stage_terms = None  # (M_a, c_a + g_a, G, Jp) at the current state (compiled route)
+        self._zero_tau = np.zeros(9)
         self._theta = np.zeros(9)
         self._theta_dot = np.zeros(9)
         self._assembly: ClosedAssembly | None = None
@@ -300,6 +302,8 @@ class PinocchioPlant(PlantBase):
         self._theta_dot = np.zeros(9) if theta_dot is None else np.array(theta_dot, dtype=float).reshape(9)
         self._assembly.update(self._theta)
         self._terms = None
+        if self._stage_dyn is not None:
+            self._end_stage()
         self.t = 0.0
 
     def _terms_now(self):
@@ -309,12 +313,35 @@ class PinocchioPlant(PlantBase):
             self._terms = self.dyn.evaluate(self._assembly.q, self._theta_dot)
         return self._terms
 
+    def _end_stage(self) -> None:
+        """The stage at the current (assembled) state with zero torque: its terms serve the next
+        step's first stage, the twist and the energy; its residual is the loop drift (above 1e-10 m
+        Newton polishes q and the stage is evaluated again there)."""
+        dyn = self._stage_dyn
+        dyn.stage(self._assembly.q, self._theta_dot, self._zero_tau, None, jacobian=True)
+        if self._assembly.check(dyn.residual):
+            dyn.stage(self._assembly.q, self._theta_dot, self._zero_tau, None, jacobian=True)
+        self._stage_terms = dyn.stage_terms()
+
+    def _step_compiled(self, tau_s: np.ndarray, wrench) -> None:
+        """RK4 on the compiled route: stage 1 from the kept terms, stages 2-4 by
+        ``ActuatedDynamics.stage`` at the assembled stage configurations."""
+        h, fr, dyn, asm = self.dt, self.friction, self._stage_dyn, self._assembly
+        x, v = self._theta, self._theta_dot
+        a1 = dyn.terms_acceleration(self._stage_terms, tau_s if fr is None else tau_s - fr.torque(v), wrench)
+        x2, v2 = x + (0.5 * h) * v, v + (0.5 * h) * a1
+        a2 = dyn.stage(asm.update(x2, check=False), v2, tau_s if fr is None else tau_s - fr.torque(v2), wrench)
+        x3, v3 = x + (0.5 * h) * v2, v + (0.5 * h) * a2
+        a3 = dyn.stage(asm.update(x3, check=False), v3, tau_s if fr is None else tau_s - fr.torque(v3), wrench)
+        x4, v4 = x + h * v3, v + h * a3
+        a4 = dyn.stage(asm.update(x4, check=False), v4, tau_s if fr is None else tau_s - fr.torque(v4), wrench)
+        self._theta = x + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
+        self._theta_dot = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        asm.update(self._theta, check=False)
+        self._end_stage()
+        self.t += h
+
     def _accel(self, theta: np.ndarray, theta_dot: np.ndarray, tau: np.ndarray, wrench, terms=None) -> np.ndarray:
-        if terms is None and self._stage is not None:
-            q = self._assembly.update(theta, check=False)
-            if self.friction is not None:
-                tau = tau - self.friction.torque(theta_dot)
-            return self._stage(q, theta_dot, tau, wrench)
         if terms is None:
             q = self._assembly.update(theta, check=False)
             terms = self.dyn.evaluate(q, theta_dot)
@@ -341,6 +368,8 @@ class PinocchioPlant(PlantBase):
             raise RuntimeError("call reset(q) before step()")
         tau_s = self._saturate(tau)
         wrench = self._checked_wrench(wrench)
+        if self._stage_dyn is not None:
+            return self._step_compiled(tau_s, wrench)
         h = self.dt
         x, v = self._theta, self._theta_dot
         a1 = self._accel(x, v, tau_s, wrench, self._terms_now())
@@ -377,6 +406,9 @@ class PinocchioPlant(PlantBase):
 
     def platform_twist(self) -> np.ndarray:
         """(6,) [p' (m/s); omega (rad/s)] of the platform frame, base axes."""
+        if self._stage_terms is not None:
+            _, _, G, Jp = self._stage_terms
+            return Jp @ (G @ self._theta_dot)
         return self._platform_jacobian(self._assembly.q) @ (self._terms_now().G @ self._theta_dot)
 
     def beta(self) -> np.ndarray:
@@ -394,5 +426,5 @@ class PinocchioPlant(PlantBase):
 
     def kinetic_energy(self) -> float:
         """1/2 theta'^T M_a theta' (J)."""
-        M = self._terms_now().M
+        M = self._stage_terms[0] if self._stage_terms is not None else self._terms_now().M
         return 0.5 * float(self._theta_dot @ M @ self._theta_dot)
