@@ -245,14 +245,14 @@ def _place_chain(q, I, W):
 
 @jit
 def _compose(Rw, tw, j, par):
-    """Rw[j], tw[j] (local) <- parent * local."""
-    L = Rw[j].copy()
-    t = tw[j].copy()
-    P = Rw[par]
+    """Rw[j], tw[j] (local) <- parent * local (on scalars: no temporary arrays)."""
+    t0, t1, t2 = tw[j, 0], tw[j, 1], tw[j, 2]
+    for b in range(3):
+        l0, l1, l2 = Rw[j, b], Rw[j, 3 + b], Rw[j, 6 + b]
+        for a in range(3):
+            Rw[j, 3 * a + b] = Rw[par, 3 * a] * l0 + Rw[par, 3 * a + 1] * l1 + Rw[par, 3 * a + 2] * l2
     for a in range(3):
-        for b in range(3):
-            Rw[j, 3 * a + b] = P[3 * a] * L[b] + P[3 * a + 1] * L[3 + b] + P[3 * a + 2] * L[6 + b]
-        tw[j, a] = tw[par, a] + P[3 * a] * t[0] + P[3 * a + 1] * t[1] + P[3 * a + 2] * t[2]
+        tw[j, a] = tw[par, a] + Rw[par, 3 * a] * t0 + Rw[par, 3 * a + 1] * t1 + Rw[par, 3 * a + 2] * t2
 
 
 @jit

@@ -403,3 +403,16 @@ def assemble_kernel(th, p0, Q0, C, q, idx):
     q[iq], q[iq + 1], q[iq + 2] = p[0], p[1], p[2]
     _quaternion_xyzw(Q, q, iq + 3)
     return status, leg, it, p, Q
+
+
+@jit
+def assemble_in_place(th, p, Q, C, q, idx):
+    """:func:`assemble_kernel` with the new pose written back into p (3,) and Q (3, 3), the next
+    call's warm start. Returns (status, leg, iterations)."""
+    status, leg, it, p1, Q1 = assemble_kernel(th, p, Q, C, q, idx)
+    if status == 0:
+        for i in range(3):
+            p[i] = p1[i]
+            for j in range(3):
+                Q[i, j] = Q1[i, j]
+    return status, leg, it

@@ -36,7 +36,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import AssemblyError, ForwardKinematicsError, ParameterError
-from ..kinematics.forward_fast import FastForward, assemble_kernel
+from ..jit import jit
+from ..kinematics.forward_fast import FastForward, assemble_in_place, assemble_kernel
 from ..model.assembly import closure_residual, solve_closure
 from ..orientation import quaternion_to_rotation
 from .encoder import COUNTS_PER_TURN, counts_from_angle
@@ -160,10 +161,7 @@ class ClosedAssembly:
         if self.fk.compiled:
             status, leg, it, p, Q = assemble_kernel(theta, self.p, self.Q, self.fk._consts, q, self._idx)
             if status:
-                try:
-                    self.fk._raise(status, leg)
-                except ForwardKinematicsError as exc:
-                    raise AssemblyError(f"the simulated robot cannot assemble: {exc}") from exc
+                self.fail(status, leg)
             self.fk.iterations = it
             self.p, self.Q = p, Q
         else:
@@ -188,6 +186,13 @@ class ClosedAssembly:
         q[iq + 3 : iq + 7] = pin.Quaternion(Q).coeffs()  # x y z w (3x faster than the batch helper here)
         self.p, self.Q = p, Q
 
+    def fail(self, status: int, leg: int) -> None:
+        """Raise the AssemblyError of a compiled assembly's failure status (and leg)."""
+        try:
+            self.fk._raise(status, leg)
+        except ForwardKinematicsError as exc:
+            raise AssemblyError(f"the simulated robot cannot assemble: {exc}") from exc
+
     def check(self, residual: float) -> bool:
         """Record the closure residual (m) of the current q; above 1e-10 m, polish the passive
         joints by Newton (``model.assembly.solve_closure``) and return True."""
@@ -198,6 +203,35 @@ class ClosedAssembly:
         q2, self.residual, _ = solve_closure(self.robot, self.q, self.robot.passive_v, tol=1e-13)
         self.q[:] = q2
         return True
+
+
+@jit
+def _rk4_advance(X, a, s, h, p, Q, C, q, idx):
+    """Classical RK4 bookkeeping after the acceleration a (9,) of stage s (1-4), in place on
+    X (6, 9) = [theta, theta', sum of the stage velocities (1, 2, 2, 1), sum of the stage
+    accelerations (1, 2, 2, 1), the stage's theta, the stage's theta']: the next stage's
+    (theta, theta') or, after stage 4, the step's new state (also as the next stage). Then the
+    configuration q at the next stage's theta (:func:`~sixplusthree.kinematics.forward_fast.
+    assemble_in_place`, warm start p, Q). Returns (status, leg, iterations) of the assembly."""
+    w = 1.0 if s == 1 or s == 4 else 2.0
+    c = 0.5 * h if s < 3 else h
+    for i in range(9):
+        vs = X[5, i]
+        if s == 1:
+            X[2, i] = vs
+            X[3, i] = a[i]
+        else:
+            X[2, i] += w * vs
+            X[3, i] += w * a[i]
+        if s < 4:
+            X[4, i] = X[0, i] + c * vs
+            X[5, i] = X[1, i] + c * a[i]
+        else:
+            X[0, i] = X[0, i] + (h / 6.0) * X[2, i]
+            X[1, i] = X[1, i] + (h / 6.0) * X[3, i]
+            X[4, i] = X[0, i]
+            X[5, i] = X[1, i]
+    return assemble_in_place(X[4], p, Q, C, q, idx)
 
 
 class PlantBase:
@@ -287,6 +321,7 @@ class PinocchioPlant(PlantBase):
                 self._stage_dyn = ActuatedDynamics(robot, mounting=mounting, route="compiled")
                 self._stage_dyn.model.gravity = pin.Motion.Zero()
         self._stage_terms = None  # (M_a, c_a + g_a, G, Jp) at the current state (compiled route)
+        self._X = np.zeros((6, 9))  # RK4 state of the compiled route (see _rk4_advance)
         self._zero_tau = np.zeros(9)
         self._theta = np.zeros(9)
         self._theta_dot = np.zeros(9)
@@ -325,19 +360,22 @@ class PinocchioPlant(PlantBase):
 
     def _step_compiled(self, tau_s: np.ndarray, wrench) -> None:
         """RK4 on the compiled route: stage 1 from the kept terms, stages 2-4 by
-        ``ActuatedDynamics.stage`` at the assembled stage configurations."""
+        ``ActuatedDynamics.stage``; after each stage one kernel (:func:`_rk4_advance`) does the
+        RK4 bookkeeping and assembles the next stage's configuration."""
         h, fr, dyn, asm = self.dt, self.friction, self._stage_dyn, self._assembly
-        x, v = self._theta, self._theta_dot
-        a1 = dyn.terms_acceleration(self._stage_terms, tau_s if fr is None else tau_s - fr.torque(v), wrench)
-        x2, v2 = x + (0.5 * h) * v, v + (0.5 * h) * a1
-        a2 = dyn.stage(asm.update(x2, check=False), v2, tau_s if fr is None else tau_s - fr.torque(v2), wrench)
-        x3, v3 = x + (0.5 * h) * v2, v + (0.5 * h) * a2
-        a3 = dyn.stage(asm.update(x3, check=False), v3, tau_s if fr is None else tau_s - fr.torque(v3), wrench)
-        x4, v4 = x + h * v3, v + h * a3
-        a4 = dyn.stage(asm.update(x4, check=False), v4, tau_s if fr is None else tau_s - fr.torque(v4), wrench)
-        self._theta = x + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
-        self._theta_dot = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        asm.update(self._theta, check=False)
+        X, q, p, Q, C, idx = self._X, asm.q, asm.p, asm.Q, asm.fk._consts, asm._idx
+        X[0] = self._theta
+        X[1] = self._theta_dot
+        X[5] = self._theta_dot
+        a = dyn.terms_acceleration(self._stage_terms, tau_s if fr is None else tau_s - fr.torque(X[5]), wrench)
+        for s in (1, 2, 3, 4):
+            if s > 1:
+                a = dyn.stage(q, X[5], tau_s if fr is None else tau_s - fr.torque(X[5]), wrench)
+            status, leg, it = _rk4_advance(X, a, s, h, p, Q, C, q, idx)
+            if status:
+                asm.fail(status, leg)
+            asm.fk.iterations = it
+        self._theta, self._theta_dot = X[0].copy(), X[1].copy()
         self._end_stage()
         self.t += h
 
