@@ -1,7 +1,7 @@
 """Dynamics benchmark (not a test): the leg model, the exact 9 x 9 model and the reflected
 inertia per call, against a plain route, at assembled configurations of a 2 kHz trajectory.
 
-Run: .venv/bin/python analysis/bench_dynamics.py [--params prototype] [--n 200] [--repeat 5] [--json PATH]
+Run: .venv/bin/python analysis/bench_dynamics.py [--params prototype] [--n 200] [--repeat 5] [--baseline REV] [--json PATH]
 
 Pinned to one core (sched_setaffinity, BLAS threads 1). Each figure is the median over all
 calls (n configurations x repeat) of one call's duration in microseconds:
@@ -15,7 +15,10 @@ calls (n configurations x repeat) of one call's duration in microseconds:
 * plain route (baseline for the ratio): the closure Jacobian, scipy's null space of it
   parametrised by the motor velocities (N N[act]^-1), crba on the tree and G^T M G, G^T g;
   and, for the leg, the same null-space route on the 5-joint leg model with its Pinocchio
-  frame Jacobians.
+  frame Jacobians;
+* ``--baseline REV``: the same benchmark with the library of git revision REV (unpacked as
+  ``bench_workspace.baseline_source`` does, run in a fresh interpreter after this one's figures),
+  its figures under ``baseline`` and the ratios baseline / this checkout under ``ratio_baseline_over_this``.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json")
+    ap.add_argument("--baseline", default=None, help="git revision to time against (same run, fresh interpreter)")
     args = ap.parse_args()
     try:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
@@ -145,10 +149,35 @@ def main() -> None:
     res["ratio_leg_plain_over_leg"] = res["leg_plain_nullspace_us"] / res["leg_model_M_tau_g_us"]
     res["ratio_exact_reference_route_over_exact"] = res["exact_evaluate_reference_route_us"] / res["exact_evaluate_us"]
     res["ratio_exact_plain_over_exact"] = res["exact_plain_nullspace_us"] / res["exact_evaluate_no_velocity_us"]
+    if args.baseline:
+        res["baseline"] = baseline_figures(args)
+        res["baseline"]["revision"] = args.baseline
+        res["ratio_baseline_over_this"] = {k: res["baseline"][k] / v for k, v in res.items()
+                                           if k.endswith("_us") and isinstance(res["baseline"].get(k), float)}
+        res["loadavg_end"] = os.getloadavg()
     print(json.dumps(res, indent=2))
     if args.json:
         with open(args.json, "w") as f:
             json.dump(res, f, indent=2)
+
+
+def baseline_figures(args) -> dict:
+    """This script's figures with the library of revision ``args.baseline`` (PYTHONPATH of its
+    unpacked sources, a fresh interpreter, the same sizes)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from bench_workspace import baseline_source
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, PYTHONPATH=baseline_source(args.baseline, tmp))
+        out = os.path.join(tmp, "baseline.json")
+        subprocess.run([sys.executable, os.path.abspath(__file__), "--params", args.params, "--n", str(args.n),
+                        "--repeat", str(args.repeat), "--json", out], check=True, env=env, stdout=subprocess.DEVNULL)
+        with open(out) as f:
+            return json.load(f)
 
 
 if __name__ == "__main__":
