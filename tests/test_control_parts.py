@@ -1,5 +1,5 @@
-"""Parts of the controllers that need no dynamics: encoders, float IK, closed assembly,
-trajectories, the switch, the walls, the user's hand."""
+"""Parts of the controllers: encoders, float IK, closed assembly, trajectories, the switch, the
+walls, the user's hand, and the torque law's compiled route against the leg model's."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from sixplusthree.control.controllers import ControllerOptions, Gains
 from sixplusthree.control.switch import POSITION_CONTROL, USER_GUIDANCE, DoubleThresholdSwitch, SwitchThresholds
 from sixplusthree.control.trajectory import Waypoint, quintic, sample
 from sixplusthree.control.user import MinimumJerkTarget, Oscillation, OscillationTarget, SimulatedHand
@@ -185,3 +186,34 @@ def test_algorithm1_reference_is_ik_of_fk_with_walls_and_beta(robot_proto, redun
     assert np.abs(ctrl.theta_d - want).max() < 1e-12
     # the FK of the quantised counts is within the encoder resolution of the true pose
     assert np.abs(ctrl.beta - beta).max() < 5e-3 and np.linalg.norm(ctrl.p - p) < 5e-4
+
+
+def test_compiled_torque_law_equals_the_leg_model_route(robot):
+    """LegTorqueLaw's compiled kernel (three legs in one call) = LegModel.evaluate's M_i u + tau_gi
+    to 1e-12 relative, with and without the feed-forward (eqs. 43, 44) and with other gains; an
+    open five-bar raises AssemblyError on both routes."""
+    from sixplusthree.dynamics import kernels
+    from sixplusthree.errors import AssemblyError
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    from sixplusthree.control.controllers import LegTorqueLaw
+
+    opts = ControllerOptions()
+    fast, ref = LegTorqueLaw(robot, opts), LegTorqueLaw(robot, opts, compiled=False)
+    assert fast.compiled and not ref.compiled
+    rng = np.random.default_rng(7)
+    th0 = configuration_from_pose(robot, REFERENCE_POSITION, np.eye(3), np.full(3, math.pi / 2))[robot.actuated_q]
+    for _ in range(4):
+        th = th0 + 0.15 * rng.normal(size=9)
+        e, de, acc = rng.normal(size=9), rng.normal(size=9), rng.normal(size=9)
+        for a, g in ((acc, None), (None, None), (None, Gains(bandwidth_hz=25.0))):
+            x = fast.torques(th, None, e, de, a, g).copy()
+            y = ref.torques(th, None, e, de, a, g).copy()
+            assert np.abs(x - y).max() <= 1e-12 * np.abs(y).max()
+    for t2, t3 in ((0.3, 0.3), (1.0, 1.0 + 1e-9)):  # links i2, i6 aligned: singular; just past it: open
+        bad = th0.copy()
+        bad[4], bad[5] = t2, t3  # leg 2
+        for law in (fast, ref):
+            with pytest.raises(AssemblyError):
+                law.torques(bad, None, np.zeros(9), np.zeros(9))

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import ForwardKinematicsError, ParameterError, UnreachablePoseError
+from ..errors import AssemblyError, ForwardKinematicsError, ParameterError, UnreachablePoseError
 from ..kinematics.forward_fast import FastForward
 from ..kinematics.inverse_fast import FastInverse
 from ..kinematics.redundancy import SINGULARITY_AVOIDANCE_BETA
@@ -104,9 +104,15 @@ class ControllerOptions:
 
 
 class LegTorqueLaw:
-    """Eqs. (43)-(44) for the three legs with the paper's leg model (owns its LegModel)."""
+    """Eqs. (43)-(44) for the three legs with the paper's leg model (owns its LegModel).
 
-    def __init__(self, robot: Robot, options: ControllerOptions):
+    Without the leg model's c_i (eq. 42, the default) and where numba is installed, the three
+    legs' M_i u + tau_gi are one compiled kernel (:func:`~sixplusthree.dynamics.kernels.leg_torques`,
+    equal to ``LegModel.evaluate`` to rounding, tests/test_control_parts.py); ``compiled=False``
+    keeps the route through ``LegModel.evaluate``."""
+
+    def __init__(self, robot: Robot, options: ControllerOptions, compiled: bool | None = None):
+        from ..dynamics import kernels
         from ..dynamics.leg import LegModel
 
         self.model = LegModel(robot, mounting=options.mounting)
@@ -114,12 +120,27 @@ class LegTorqueLaw:
         self.kv = options.gains.kv
         self.coriolis = options.coriolis
         self.tau = np.zeros(9)
+        # eq. (42) without c_i: the three legs in one compiled kernel (kernels.leg_torques)
+        want = kernels.HAVE_NUMBA if compiled is None else bool(compiled and kernels.HAVE_NUMBA)
+        self.compiled = want and not self.coriolis
+        self._kernel = kernels.leg_torques
+        self._tables = kernels.leg_tables(self.model.models, self.model.l2, self.model.l5, self.model.l6,
+                                          self.model.l7) if self.compiled else None
+        self._zero = np.zeros(9)
 
     def torques(self, theta: np.ndarray, w: np.ndarray, e: np.ndarray, de: np.ndarray,
                 acc: np.ndarray | None = None, gains: Gains | None = None) -> np.ndarray:
         """tau (9,) for measured theta, velocity w, errors e = theta_d - theta, de = theta_d' - w,
         feed-forward acc = theta_d'' (None: eq. 44), ``gains`` instead of the options' (walls).
         Returns the internal array."""
+        if self.compiled:
+            kp, kv = (self.kp, self.kv) if gains is None else (gains.kp, gains.kv)
+            status = self._kernel(theta, e, de, self._zero if acc is None else acc, kp, kv, self._tables, self.tau)
+            if status:  # the Python route raises the leg model's AssemblyError with its message
+                leg = (status - 1) % 3
+                self.model.evaluate(leg, theta[3 * leg:3 * leg + 3])
+                raise AssemblyError(f"the five-bar of leg {leg + 1} cannot close or is singular")
+            return self.tau
         if gains is None:
             u = self.kp * e + self.kv * de
         else:

@@ -548,3 +548,174 @@ def reflected_from_actuated(G, Ma, Jp, red_v):
     Y = _lu_solve(K, rhs)
     L = _mtm(Y, _mm(Ma, Y))
     return 0.5 * (L + L.T)
+
+
+# ---- the paper's leg model (eqs. 41-42) and the torque law of eqs. (43)-(44) -----------------
+#
+# ``leg_tables`` packs the three five-joint leg models of :class:`.leg.LegModel` (revolute
+# joints about a joint axis) into one float array, per leg and joint (_LEG_ROW floats): parent
+# (-1 the world), axis, joint placement R (row-major) and t, mass, lever, rotational inertia
+# about the centre of mass (row-major), armature; then the five-bar lengths l2, l5, l6, l7 and
+# the gravity vector. M5 is the kinetic energy's Hessian from the bodies' Jacobians (what crba
+# computes), g5 the potential's gradient (computeGeneralizedGravity).
+
+_LEG_ROW = 28
+
+
+def leg_tables(models, l2: float, l5: float, l6: float, l7: float) -> np.ndarray:
+    """The packed tables of three five-joint leg models (Pinocchio models of revolute joints
+    RX, RY or RZ, joints in depth-first order); raises ValueError for another joint type."""
+    rows = []
+    for lm in models:
+        for j in range(1, 6):
+            kind = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}.get(lm.joints[j].shortname())
+            if kind is None:
+                raise ValueError(f"leg joint {lm.names[j]} is a {lm.joints[j].shortname()}, not RX, RY or RZ")
+            Y = lm.inertias[j]
+            M = lm.jointPlacements[j]
+            rows += [lm.parents[j] - 1, kind, *np.ravel(M.rotation), *M.translation, Y.mass, *Y.lever,
+                     *np.ravel(Y.inertia), lm.armature[lm.joints[j].idx_v]]
+    g = np.asarray(models[0].gravity.linear, dtype=float)
+    return np.array(rows + [l2, l5, l6, l7, *g], dtype=float)
+
+
+@jit
+def _rem(x):
+    return x - _TWO_PI_K * np.round(x / _TWO_PI_K)
+
+
+_TWO_PI_K = 2.0 * math.pi
+
+
+@jit
+def leg_torques(theta, e, de, acc, kp, kv, T, tau):
+    """tau (9,) = M_i (theta_d'' + kv de + kp e) + tau_gi per leg, in place (acc = theta_d'', zero
+    for eq. 44): :meth:`.leg.LegModel.evaluate` (five-bar closed in its plane, M_i = G_i^T M G_i,
+    tau_gi = G_i^T g) for the three legs in one call. Returns 0, or 1 + leg where the five-bar
+    cannot close, or 4 + leg where it is singular."""
+    base = 3 * 5 * _LEG_ROW
+    l2, l5, l6, l7 = T[base], T[base + 1], T[base + 2], T[base + 3]
+    gv0, gv1, gv2 = T[base + 4], T[base + 5], T[base + 6]
+    Rw = np.empty((5, 9))
+    ow = np.empty((5, 3))
+    M5 = np.empty((5, 5))
+    g5 = np.empty(5)
+    q = np.empty(5)
+    vc = np.empty((5, 3))
+    for leg in range(3):
+        t2, t3 = theta[3 * leg + 1], theta[3 * leg + 2]
+        # the five-bar (LegModel._close)
+        dx = l2 * math.cos(t2) - l6 * math.cos(t3)
+        dy = l2 * math.sin(t2) - l6 * math.sin(t3)
+        d = math.hypot(dx, dy)
+        k = (d * d + l7 * l7 - l5 * l5) / (2.0 * l7 * d) if d > 0.0 else 2.0
+        if not -1.0 <= k <= 1.0:
+            return 1 + leg
+        a = math.atan2(dy, dx)
+        w = math.acos(k)
+        ref = t3 + math.pi
+        c1, c2 = a + w, a - w
+        phi3 = c1 if abs(_rem(c1 - ref)) <= abs(_rem(c2 - ref)) else c2
+        phi5 = math.atan2(dy - l7 * math.sin(phi3), dx - l7 * math.cos(phi3))
+        phi3 = t3 + math.pi + _rem(phi3 - t3 - math.pi)
+        phi5 = t2 + _rem(phi5 - t2)
+        s2, co2, s3, co3 = math.sin(t2), math.cos(t2), math.sin(t3), math.cos(t3)
+        s7, c7, s5, c5 = math.sin(phi3), math.cos(phi3), math.sin(phi5), math.cos(phi5)
+        a11, a12, a21, a22 = l7 * s7, l5 * s5, -l7 * c7, -l5 * c5
+        det = a11 * a22 - a12 * a21
+        if abs(det) < 1e-12:
+            return 4 + leg
+        i11, i12, i21, i22 = a22 / det, -a12 / det, -a21 / det, a11 / det
+        r2x, r2y = l2 * s2, -l2 * co2
+        r3x, r3y = -l6 * s3, l6 * co3
+        d32, d33 = i11 * r2x + i12 * r2y, i11 * r3x + i12 * r3y
+        d52, d53 = i21 * r2x + i22 * r2y, i21 * r3x + i22 * r3y
+        q[0], q[1], q[2], q[3], q[4] = theta[3 * leg], t2, phi3 - t2, t3, phi5 - t3
+        # placements of the five joints
+        for j in range(5):
+            o = (leg * 5 + j) * _LEG_ROW
+            par, typ = int(T[o]), int(T[o + 1])
+            c, s = math.cos(q[j]), math.sin(q[j])
+            b1, b2 = (typ + 1) % 3, (typ + 2) % 3
+            Rm = np.zeros(9)
+            Rm[4 * typ] = 1.0
+            Rm[4 * b1] = c
+            Rm[3 * b1 + b2] = -s
+            Rm[3 * b2 + b1] = s
+            Rm[4 * b2] = c
+            for x in range(3):
+                for y in range(3):
+                    Rw[j, 3 * x + y] = (T[o + 2 + 3 * x] * Rm[y] + T[o + 3 + 3 * x] * Rm[3 + y]
+                                        + T[o + 4 + 3 * x] * Rm[6 + y])
+                ow[j, x] = T[o + 11 + x]
+            if par >= 0:
+                _compose(Rw, ow, j, par)
+        for i in range(5):
+            g5[i] = 0.0
+            for j in range(5):
+                M5[i, j] = 0.0
+        # bodies: each joint's merged inertia; the joints that move body b are its ancestors
+        for b in range(5):
+            o = (leg * 5 + b) * _LEG_ROW
+            m = T[o + 14]
+            lx, ly, lz = T[o + 15], T[o + 16], T[o + 17]
+            cx = ow[b, 0] + Rw[b, 0] * lx + Rw[b, 1] * ly + Rw[b, 2] * lz
+            cy = ow[b, 1] + Rw[b, 3] * lx + Rw[b, 4] * ly + Rw[b, 5] * lz
+            cz = ow[b, 2] + Rw[b, 6] * lx + Rw[b, 7] * ly + Rw[b, 8] * lz
+            # world rotational inertia R I R^T
+            Iw = np.empty(9)
+            for x in range(3):
+                for y in range(3):
+                    s = 0.0
+                    for u in range(3):
+                        for v in range(3):
+                            s += Rw[b, 3 * x + u] * T[o + 18 + 3 * u + v] * Rw[b, 3 * y + v]
+                    Iw[3 * x + y] = s
+            anc = np.empty(5, dtype=np.int64)
+            na = 0
+            j = b
+            while j >= 0:
+                anc[na] = j
+                na += 1
+                j = int(T[(leg * 5 + j) * _LEG_ROW])
+            for n in range(na):
+                j = anc[n]
+                typ = int(T[(leg * 5 + j) * _LEG_ROW + 1])
+                ax, ay, az = Rw[j, typ], Rw[j, 3 + typ], Rw[j, 6 + typ]
+                rx, ry, rz = cx - ow[j, 0], cy - ow[j, 1], cz - ow[j, 2]
+                vc[n, 0], vc[n, 1], vc[n, 2] = ay * rz - az * ry, az * rx - ax * rz, ax * ry - ay * rx
+                g5[j] -= m * (vc[n, 0] * gv0 + vc[n, 1] * gv1 + vc[n, 2] * gv2)
+            for n1 in range(na):
+                j1 = anc[n1]
+                t1 = int(T[(leg * 5 + j1) * _LEG_ROW + 1])
+                a1x, a1y, a1z = Rw[j1, t1], Rw[j1, 3 + t1], Rw[j1, 6 + t1]
+                w0 = Iw[0] * a1x + Iw[1] * a1y + Iw[2] * a1z
+                w1 = Iw[3] * a1x + Iw[4] * a1y + Iw[5] * a1z
+                w2 = Iw[6] * a1x + Iw[7] * a1y + Iw[8] * a1z
+                for n2 in range(na):
+                    j2 = anc[n2]
+                    t2_ = int(T[(leg * 5 + j2) * _LEG_ROW + 1])
+                    M5[j1, j2] += (m * (vc[n1, 0] * vc[n2, 0] + vc[n1, 1] * vc[n2, 1] + vc[n1, 2] * vc[n2, 2])
+                                   + w0 * Rw[j2, t2_] + w1 * Rw[j2, 3 + t2_] + w2 * Rw[j2, 6 + t2_])
+        for j in range(5):
+            M5[j, j] += T[(leg * 5 + j) * _LEG_ROW + 27]
+        # G (5 x 3): rows 0, 1, 3 the identity, row 2 (elbow) and row 4 (knee) from the five-bar
+        G = np.zeros((5, 3))
+        G[0, 0] = G[1, 1] = G[3, 2] = 1.0
+        G[2, 1], G[2, 2] = d32 - 1.0, d33
+        G[4, 1], G[4, 2] = d52, d53 - 1.0
+        u = np.empty(3)
+        for i in range(3):
+            u[i] = kp * e[3 * leg + i] + kv * de[3 * leg + i] + acc[3 * leg + i]
+        for i in range(3):
+            s = 0.0
+            for r in range(5):
+                gri = G[r, i]
+                if gri != 0.0:
+                    s += gri * g5[r]
+                    for c in range(5):
+                        mrc = M5[r, c]
+                        for k2 in range(3):
+                            s += gri * mrc * G[c, k2] * u[k2]
+            tau[3 * leg + i] = s
+    return 0
