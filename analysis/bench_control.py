@@ -10,8 +10,10 @@ counts of the interaction scenario, in user-guidance mode (the most expensive br
 One simulator step = PinocchioPlant.step (RK4: 4 evaluations of the exact actuated model and
 4 closed-form assemblies), timed in closed loop under the position controller. The real-time factor is dt / (step time).
 
-Usage: ``.venv/bin/python analysis/bench_control.py [--params prototype] [--cycles 20000]``.
-Prints a table and a JSON line; nothing is asserted.
+Usage: ``.venv/bin/python analysis/bench_control.py [--params prototype] [--cycles 20000] [--baseline REV]``.
+Prints a table and a JSON line; nothing is asserted. ``--baseline REV`` runs the same benchmark
+with the library of git revision REV (unpacked as ``bench_workspace.baseline_source`` does) in a
+fresh interpreter after this one, and prints its figures and the ratios beside these.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ def main() -> None:
     ap.add_argument("--params", default="prototype")
     ap.add_argument("--cycles", type=int, default=20000)
     ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--baseline", default=None, help="git revision to time against (same run, fresh interpreter)")
+    ap.add_argument("--json", default=None)
     args = ap.parse_args()
 
     from sixplusthree.control.controllers import CollaborativeController, ControllerOptions, PositionController
@@ -135,10 +139,39 @@ def main() -> None:
     print(f"real-time factor of the simulator: {step['real_time_factor']:.3f} (1 = real time); "
           f"reference route {step_ref['real_time_factor']:.3f}")
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
-    print(json.dumps({"params": args.params, "collaborative_cycle": guidance, "position_cycle": position,
-                      "parts": parts, "simulator_step": step, "simulator_step_reference_route": step_ref,
-                      "loadavg": load}))
+    res = {"params": args.params, "collaborative_cycle": guidance, "position_cycle": position,
+           "parts": parts, "simulator_step": step, "simulator_step_reference_route": step_ref, "loadavg": load}
+    if args.baseline:
+        base = baseline_figures(args)
+        res["baseline"] = dict(base, revision=args.baseline)
+        res["loadavg_end"] = os.getloadavg()
+        for key in ("collaborative_cycle", "position_cycle", "simulator_step"):
+            b, n = base[key], res[key]
+            print(f"{key:30s} baseline {args.baseline}: median {b['median_us']:.1f} us, p99 {b['p99_us']:.1f} us; "
+                  f"baseline / this: {b['median_us'] / n['median_us']:.2f} (median)")
+    print(json.dumps(res))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(res, f)
 
+
+def baseline_figures(args) -> dict:
+    """This script's figures with the library of revision ``args.baseline`` (PYTHONPATH of its
+    unpacked sources, a fresh interpreter, the same sizes)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from bench_workspace import baseline_source
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, PYTHONPATH=baseline_source(args.baseline, tmp))
+        out = os.path.join(tmp, "baseline.json")
+        subprocess.run([sys.executable, os.path.abspath(__file__), "--params", args.params, "--cycles", str(args.cycles),
+                        "--steps", str(args.steps), "--json", out], check=True, env=env, stdout=subprocess.DEVNULL)
+        with open(out) as f:
+            return json.load(f)
 
 if __name__ == "__main__":
     main()

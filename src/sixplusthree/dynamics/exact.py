@@ -180,8 +180,11 @@ class ActuatedDynamics:
 
     ``route`` chooses how :meth:`evaluate` computes the same terms:
 
-    * "compiled": the small linear algebra in two numba kernels (:mod:`.kernels`), the inputs
-      from Pinocchio's C++ algorithms on the preallocated data;
+    * "compiled": two numba kernels (:mod:`.kernels`) around Pinocchio's crba and
+      nonLinearEffects on the preallocated data: the joints that carry the cut frames and the
+      platform frame are placed, differentiated and their bias accelerations computed in the
+      kernels (:class:`StageTables`); where one of them is not a revolute about a joint axis or
+      a free flyer on the world, the route falls back to "numpy";
     * "numpy": the same formulas as numpy batch operations (the fallback without numba);
     * "reference": :meth:`evaluate_reference`, frame by frame, as first written;
     * "fast" (default): "compiled" where numba is installed, else "numpy".

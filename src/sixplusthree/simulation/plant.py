@@ -293,7 +293,8 @@ class PinocchioPlant(PlantBase):
     ``dynamics.gravity.gravity_vector``); ``gravity=False`` switches gravity off (energy checks).
     ``route`` "fast" (default: ``ActuatedDynamics`` and ``FastForward`` on their compiled or
     numpy batch routes, the closure residual of each step taken from the evaluation that the
-    next step needs anyway) or "reference" (the frame-by-frame dynamics, the Python-float
+    next step needs anyway; compiled, a stage is crba, nonLinearEffects, two kernels of
+    ``ActuatedDynamics.stage`` and one kernel for the RK4 bookkeeping and the next assembly) or "reference" (the frame-by-frame dynamics, the Python-float
     forward kinematics and a separate residual check, as first written): the same trajectories
     to rounding (tests/test_simulation.py).
     """
