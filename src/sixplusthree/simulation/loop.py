@@ -35,6 +35,9 @@ def run_loop(plant, ctrl, n: int, hand=None, reference=None, progress: bool = Fa
 
         bar = tqdm(total=n, desc=f"simulate {label}", unit="step", leave=False, disable=not sys.stderr.isatty())
     perf = time.perf_counter_ns
+    # the logged arrays bound once (a dict lookup per row and step is a measurable share of a step)
+    o_theta, o_theta_d, o_tau, o_pos, o_rot = out["theta"], out["theta_d"], out["tau"], out["position"], out["rotation"]
+    o_twist, o_beta, o_wrench, o_target = out["twist"], out["beta"], out["wrench"], out["target"]
     for k in steps:
         t = k * dt
         counts = plant.encoders()
@@ -46,18 +49,18 @@ def run_loop(plant, ctrl, n: int, hand=None, reference=None, progress: bool = Fa
         w = None
         if hand is not None:
             w = hand.wrench(t, p, Q, tw)
-            out["target"][k] = hand.target.at(t)[0]
+            o_target[k] = hand.target.at(t)[0]
         elif reference is not None:
-            out["target"][k] = reference.position[min(k, len(reference) - 1)]
-        out["theta"][k] = plant.theta()
-        out["theta_d"][k] = ctrl.theta_d
-        out["tau"][k] = tau
-        out["position"][k] = p
-        out["rotation"][k] = Q
-        out["twist"][k] = tw
-        out["beta"][k] = plant.beta()
+            o_target[k] = reference.position[min(k, len(reference) - 1)]
+        o_theta[k] = plant.theta()
+        o_theta_d[k] = ctrl.theta_d
+        o_tau[k] = tau
+        o_pos[k] = p
+        o_rot[k] = Q
+        o_twist[k] = tw
+        o_beta[k] = plant.beta()
         if w is not None:
-            out["wrench"][k] = w
+            o_wrench[k] = w
         mode[k] = ctrl.mode
         drift[k] = plant.loop_drift()
         try:

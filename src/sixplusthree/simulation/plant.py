@@ -247,6 +247,7 @@ class PlantBase:
         self.dt = float(dt)
         self.t = 0.0
         self.tau_max = motor_table(robot, "torque_peak")
+        self._neg_tau_max = -self.tau_max
         try:
             self.counts_per_turn = motor_table(robot, "encoder_counts").astype(np.int64)
         except KeyError:
@@ -263,9 +264,11 @@ class PlantBase:
     def _saturate(self, tau) -> np.ndarray:
         """tau (9,) N m checked and clipped at the peak torques (recorded in last_tau, saturated)."""
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (9,) or not np.all(np.isfinite(tau)):
+        # a finite sum means finite terms (nan and inf propagate): cheaper than isfinite, which
+        # decides only when the sum is not finite (huge finite torques can overflow it)
+        if tau.shape != (9,) or (not math.isfinite(tau.sum()) and not np.all(np.isfinite(tau))):
             raise ValueError(f"tau must be 9 finite torques (N m), got {tau!r}")
-        tau_s = np.clip(tau, -self.tau_max, self.tau_max)
+        tau_s = np.minimum(np.maximum(tau, self._neg_tau_max), self.tau_max)
         self.saturated = tau_s != tau
         self.last_tau = tau_s
         return tau_s
@@ -276,7 +279,7 @@ class PlantBase:
         if wrench is None:
             return None
         wrench = np.asarray(wrench, dtype=float)
-        if wrench.shape != (6,) or not np.all(np.isfinite(wrench)):
+        if wrench.shape != (6,) or (not math.isfinite(wrench.sum()) and not np.all(np.isfinite(wrench))):
             raise ValueError(f"wrench must be 6 finite values [f; m], got {wrench!r}")
         return wrench if wrench.any() else None
 
