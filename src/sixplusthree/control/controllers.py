@@ -116,9 +116,12 @@ class LegTorqueLaw:
         self.tau = np.zeros(9)
 
     def torques(self, theta: np.ndarray, w: np.ndarray, e: np.ndarray, de: np.ndarray,
-                acc: np.ndarray | None = None, gains: Gains | None = None) -> np.ndarray:
+                acc: np.ndarray | None = None, gains: Gains | None = None,
+                feedforward: np.ndarray | None = None) -> np.ndarray:
         """tau (9,) for measured theta, velocity w, errors e = theta_d - theta, de = theta_d' - w,
-        feed-forward acc = theta_d'' (None: eq. 44), ``gains`` instead of the options' (walls).
+        feed-forward acc = theta_d'' (None: eq. 44), ``gains`` instead of the options' (walls);
+        ``feedforward`` (9,) N m, a planned torque (an exported trajectory's M_a theta'' + c_a + g_a)
+        in place of the leg model's M_i theta_d'' + tau_gi (+ c_i): tau = tau_ff + M_i (Kp e + Kv de).
         Returns the internal array."""
         if gains is None:
             u = self.kp * e + self.kv * de
@@ -128,24 +131,34 @@ class LegTorqueLaw:
             u += acc
         tau = self.tau
         ev = self.model.evaluate
+        coriolis = self.coriolis and feedforward is None
         for i in range(3):
             s = slice(3 * i, 3 * i + 3)
-            terms = ev(i, theta[s], w[s] if self.coriolis else None)
-            tau[s] = terms.M @ u[s] + terms.tau_g
-            if self.coriolis:
+            terms = ev(i, theta[s], w[s] if coriolis else None)
+            tau[s] = terms.M @ u[s] + (terms.tau_g if feedforward is None else feedforward[s])
+            if coriolis:
                 tau[s] += terms.c
         return tau
 
 
 class PositionController:
     """Trajectory tracking by eq. (43): theta_d, theta_d', theta_d'' of a sampled
-    :class:`~.trajectory.Reference`, one sample per cycle (held after its end)."""
+    :class:`~.trajectory.Reference`, one sample per cycle (held after its end).
+
+    ``feedforward`` (N, 9) N m, one row per sample: the planned torques of an exported motor
+    trajectory, played as a real-time controller would: tau = tau_ff + M_i (Kp e + Kv e') per leg
+    (the leg model's M_i theta_d'' + tau_gi replaced by the file's torque)."""
 
     mode = POSITION_CONTROL
 
-    def __init__(self, robot: Robot, reference: Reference, options: ControllerOptions = ControllerOptions()):
+    def __init__(self, robot: Robot, reference: Reference, options: ControllerOptions = ControllerOptions(),
+                 feedforward: np.ndarray | None = None):
         self.options = options
         self.ref = reference
+        if feedforward is not None and np.shape(feedforward) != (len(reference), 9):
+            raise ParameterError(f"feed-forward torques of shape {np.shape(feedforward)}: expected ({len(reference)}, 9), "
+                                 "one row of nine torques per reference sample")
+        self.feedforward = feedforward
         self.law = LegTorqueLaw(robot, options)
         self.dt = reference.dt
         self.vel = DifferenceFilter(9, self.dt, options.velocity_cutoff_hz)
@@ -166,6 +179,8 @@ class PositionController:
         self.k += 1
         self.theta_d = self.ref.theta[k]
         e = wrap(self.theta_d - theta)
+        if self.feedforward is not None:
+            return self.law.torques(theta, w, e, self.ref.theta_dot[k] - w, feedforward=self.feedforward[k])
         return self.law.torques(theta, w, e, self.ref.theta_dot[k] - w, self.ref.theta_ddot[k])
 
 

@@ -12,7 +12,8 @@ default 2 kHz = 0.5 ms), numbers in ``%.10g``, SI units:
                                of the chosen mounting.
 
 A controller plays row k at t_s[k]: tau = tau_ff + M_i (Kp e + Kv e') per leg (the PD of
-eq. 43 around the feed-forward), e = theta - theta_measured (:class:`.simulate.FeedForwardController`).
+eq. 43 around the feed-forward), e = theta - theta_measured (:func:`.simulate.replay_export` plays it
+with the position controller and the file's torques as its feed-forward).
 :func:`read_export` reads the file back (checking the header).
 """
 
