@@ -40,6 +40,7 @@ def test_parser_constants_agree_with_the_library():
 
     assert dynamics.MOUNTINGS == MOUNTINGS
     assert simulate.SCENARIOS == scenarios.SCENARIOS
+    assert simulate.LESSONS == scenarios.LESSONS
     assert simulate.DEFAULT_DURATION_S == scenarios.DEFAULT_DURATION_S
     assert simulate.RATE_RANGE_HZ == scenarios.RATE_RANGE_HZ
     assert simulate.MAX_STEPS == scenarios.MAX_STEPS

@@ -280,24 +280,56 @@ def test_parser_imports_nothing_heavy():
 
 
 # ------------------------------------------------------------------------------ teach and replay
-def test_teach_and_replay_recovers_the_taught_poses(robot_proto, tmp_path):
-    """Two poses taught by the simulated hand in the collaborative mode: the switch detects both
-    pauses, the recorded poses are within 0.5 mm of the intended ones, the recorded file reads
-    back, and the replay in position control reaches every recorded pose with each motor within
-    the switch's position threshold (0.002 rad) of the recorded angles."""
-    from sixplusthree.path.teach import TeachOptions, replay, teach
+def test_teach_and_replay_recovers_the_taught_poses(robot_proto, checker, tmp_path):
+    """Two poses with 20 and 25 deg rotations taught by the simulated hand (a wrench) in the
+    collaborative mode: the switch detects both pauses, the recorded poses are within 0.6 mm (the
+    switch's position threshold, 0.002 rad, at the 0.3 m links) and 1 deg of the intended ones,
+    the recorded file reads back and passes the path check, and the replay in position control
+    reaches every recorded pose within 0.6 mm and 1 deg, each motor within the switch's threshold
+    of the recorded angles."""
+    from sixplusthree.orientation import relative_rotation_angle, rpy_matrix
+    from sixplusthree.path.teach import ANGLE_BOUND_RAD, TeachOptions, replay, teach
 
-    opts = TeachOptions(poses=((0.05, 0.03, 0.0), (0.05, 0.03, -0.03)), move_s=0.6, pause_s=0.5, rate_hz=500)
+    d = math.radians
+    poses = (((0.0, 0.0, 0.35), (0.0, 0.0, 0.0)), ((0.05, 0.03, 0.34), (0.0, d(10), d(20))),
+             ((-0.03, -0.02, 0.33), (d(-10), 0.0, d(-15))))
+    opts = TeachOptions(poses=poses, move_s=0.6, pause_s=0.5, rate_hz=500, hold_s=0.2)
     r = teach(robot_proto, opts)
+    assert all(relative_rotation_angle(np.eye(3), rpy_matrix(*rpy)) > d(15) for _, rpy in poses[1:])
     f = tmp_path / "taught.yaml"
     f.write_text(waypoints_yaml(r.recorded))
     back = read_waypoints(f, robot_proto.params)
     assert len(back) == 3 and np.allclose([w.position for w in back], [w.position for w in r.recorded], atol=1e-9)
-    r = replay(robot_proto, r, rate_hz=500, hold_s=0.2)
-    s = r.summary
-    assert s["recorded_poses"] == 2 and s["recorded_vs_intended_max_m"] < 5e-4
-    assert s["replay_joint_error_at_poses_max_rad"] < s["position_threshold_rad"] == 0.002
-    assert s["replay_at_poses_max_m"] < 5e-4
+    assert np.allclose([w.rpy for w in back], [w.rpy for w in r.recorded], atol=1e-7)
+    plan = plan_path(robot_proto, back, PlanOptions(rate_hz=100), checker=checker)
+    assert check_plan(robot_proto, plan, checker).failure is None
+    s = replay(robot_proto, r).summary()
+    threshold_m = 0.002 * 0.3
+    assert s["n_recorded_poses"] == 2 and s["position_threshold_rad"] == 0.002 and ANGLE_BOUND_RAD == d(1)
+    assert s["recorded_position_error_max_m"] < threshold_m
+    assert s["recorded_orientation_error_max_rad"] < ANGLE_BOUND_RAD
+    assert s["replay_joint_error_max_rad"] < s["position_threshold_rad"]
+    assert s["replay_position_error_max_m"] < threshold_m and s["replay_orientation_error_max_rad"] < ANGLE_BOUND_RAD
+
+
+def test_simulate_teach_command(cli, work):
+    """``simulate teach --waypoints``: the summary's keys are SI, the recorded waypoint file loads
+    in ``path check`` (feasible), the figures are written."""
+    from .test_json_keys import offending_keys
+
+    (work / "w.yaml").write_text("waypoints:\n  - {position_mm: [0, 0, 350]}\n"
+                                 "  - {position_mm: [40, 0, 340], rpy_deg: [0, 0, 25], time_s: 3}\n")
+    code, out, err = cli("simulate", "teach", "--waypoints", "w.yaml", "--rate-hz", "500", "--move-s", "0.5",
+                         "--pause-s", "0.4", "--hold-s", "0.1", "--out", "o")
+    assert code == 0, err
+    s = json.loads((work / "o" / "summary.json").read_text())
+    assert offending_keys(s) == []
+    assert s["n_recorded_poses"] == 1 and s["recorded_orientation_error_max_rad"] < math.radians(1)
+    assert {"teach.png", "replay_tracking_error.png"} <= set(s["figures"])
+    assert all((work / "o" / n).is_file() for n in s["figures"])
+    code, out, err = cli("path", "check", "--waypoints", "o/waypoints.yaml", "--rate-hz", "100", "--out", "c")
+    assert code == 0, err
+    assert json.loads((work / "c" / "summary.json").read_text())["feasible"] is True
 
 
 def test_closeness_from_the_engine_equals_the_measures(robot_proto, checker):
@@ -334,11 +366,36 @@ def test_path_simulate_command(cli, work):
     assert (work / "o" / "tracking_error.png").is_file()
 
 
-@pytest.mark.parametrize("args,message", [(("--pause-s", "0.1"), "--pause-s 0.1: outside"),
-                                          (("--rate-hz", "100"), "--rate-hz 100")])
-def test_path_teach_bad_options(cli, work, args, message):
-    code, out, err = cli("path", "teach", *args, "--out", "o")
-    assert code == 2 and message in err and err.count("\n") == 1
+TEACH_FILES = {"one.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n",
+               "near.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n  - {position_mm: [5, 0, 350], rpy_deg: [0, 0, 3]}\n",
+               "far.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n  - {position_mm: [0, 0, 700]}\n",
+               "bad.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n  - {rpy_deg: [0, 0, 30]}\n"}
+
+
+@pytest.mark.parametrize("command,args,message", [
+    ("path", ("--pause-s", "0.1"), "--pause-s 0.1: outside"),
+    ("path", ("--rate-hz", "100"), "--rate-hz 100"),
+    ("simulate", ("--pause-s", "0.2"), "--pause-s 0.2: too short for the switch"),
+    ("simulate", ("--move-s", "nan"), "--move-s"),
+    ("simulate", ("--duration", "3"), "--duration: not used by scenario 'teach'"),
+    ("simulate", ("--rate-hz", "10000"), "exceeds the budget of 40000 steps"),
+    ("simulate", ("--waypoints", "missing.yaml"), "missing.yaml"),
+    ("simulate", ("--waypoints", "bad.yaml"), "waypoint 1: position_mm: missing"),
+    ("simulate", ("--waypoints", "one.yaml"), "a path needs at least two waypoints"),
+    ("simulate", ("--waypoints", "near.yaml"), "waypoint 1: 5 mm and 3 deg from waypoint 0"),
+    ("path", ("--waypoints", "far.yaml"), "waypoint 1: unreachable with beta at 90 deg"),
+])
+def test_teach_bad_options(cli, work, command, args, message):
+    for name, text in TEACH_FILES.items():
+        (work / name).write_text(text)
+    code, out, err = cli(*(("simulate", "teach") if command == "simulate" else ("path", "teach")), *args, "--out", "o")
+    assert code == 2 and message in err and err.count("\n") == 1, err
+    assert not (work / "o").exists()
+
+
+def test_teach_flags_only_for_teach(cli, work):
+    code, out, err = cli("simulate", "trajectory", "--move-s", "1", "--out", "o")
+    assert code == 2 and "--move-s: only for scenario 'teach'" in err and err.count("\n") == 1
 
 
 def test_unreachable_sample_fails_at_ik(robot_proto, checker, tmp_path):

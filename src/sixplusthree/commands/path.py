@@ -60,12 +60,19 @@ def register(sub) -> None:
     _common(e)
     e.add_argument("--out", required=True, metavar="FILE.csv", help="the CSV file to write")
     e.set_defaults(handler=run_export)
-    t = ps.add_parser("teach", help="teach poses by hand in the collaborative mode (simulated user), record them, replay them")
-    t.add_argument("--params", default="prototype", metavar="NAME|FILE", help="parameter set (default: prototype)")
+    t = ps.add_parser("teach", help="teach poses by hand in the collaborative mode (simulated user), record them, replay them",
+                      description="The study of 'sixplusthree simulate teach' (the same outputs), at 1000 Hz by default.")
+    add_params_argument(t)
+    t.add_argument("--waypoints", default=None, metavar="FILE",
+                   help="the intended poses (position_mm and rpy_deg taught, the first the start; default: a lesson of "
+                        "five poses with 10-20 deg rotations)")
     t.add_argument("--rate-hz", type=float, default=1000.0, metavar="F",
                    help="controller and simulator rate, Hz, in [500, 10000] (default 1000)")
     t.add_argument("--move-s", type=float, default=0.8, metavar="T", help="the hand's move between poses, s (default 0.8)")
     t.add_argument("--pause-s", type=float, default=0.7, metavar="T", help="the hand's pause at each pose, s (default 0.7)")
+    t.add_argument("--hold-s", type=float, default=0.3, metavar="T", help="the replay holds the last pose this long, s (default 0.3)")
+    t.add_argument("--mounting", choices=("upright", "inverted"), default="upright",
+                   help="gravity direction: upright base, or hung from a gantry (Fig. 14)")
     t.add_argument("--out", required=True, metavar="DIR", help="output directory (replaced as a whole on success)")
     t.set_defaults(handler=run_teach)
 
@@ -182,33 +189,9 @@ def run_export(args) -> int:
 
 
 def run_teach(args) -> int:
-    """``sixplusthree path teach``: teach by hand in the collaborative mode (a simulated hand moves the
-    platform, each pause recorded as a waypoint), replay the recorded waypoints in position control
-    (eq. 43) and write ``waypoints.yaml``, the figure and the report; returns the exit status."""
-    from ..io import OutputSet, json_bytes, png_bytes
-    from ..model.loading import load_robot
-    from ..parameters import load_parameters
-    from ..path import teach as lesson
-    from ..path.waypoints import waypoints_yaml
+    """``sixplusthree path teach``: the study of ``simulate teach`` (teach by hand in the
+    collaborative mode, record each pause as a waypoint, replay in position control); returns the
+    exit status."""
+    from .simulate import run_teach as teach
 
-    finite("--rate-hz", [args.rate_hz])
-    finite("--move-s", [args.move_s])
-    finite("--pause-s", [args.pause_s])
-    opts = lesson.TeachOptions(move_s=args.move_s, pause_s=args.pause_s, rate_hz=args.rate_hz)
-    opts.validate()
-    with OutputSet.directory(args.out, kind="path.teach", command=sys.argv) as o:
-        robot = load_robot(load_parameters(args.params))
-        r = lesson.teach(robot, opts, progress=sys.stderr.isatty())
-        o.write("waypoints.yaml", waypoints_yaml(r.recorded))
-        r = lesson.replay(robot, r, rate_hz=args.rate_hz, progress=sys.stderr.isatty())
-        o.write("teach.png", png_bytes(lesson.figure(r)))
-        o.write("report.md", lesson.report_markdown(r.summary))
-        o.write("summary.json", json_bytes(r.summary))
-    s = r.summary
-    print(f"taught            {s['intended_poses']} poses, recorded {s['recorded_poses']}")
-    if "recorded_vs_intended_max_m" in s:
-        print(f"recorded          within {s['recorded_vs_intended_max_m'] * 1e3:.3f} mm of the intended poses")
-    print(f"replay            within {s['replay_at_poses_max_m'] * 1e3:.3f} mm at the poses, motors within "
-          f"{s['replay_joint_error_at_poses_max_rad']:.2e} rad (threshold {s['position_threshold_rad']:g} rad)")
-    print(f"wrote {args.out}")
-    return 0
+    return teach(args)

@@ -11,6 +11,7 @@ from .common import add_params_argument, finite, run_study_command
 # The scenarios' names, default durations, rate range and step budget as control.scenarios defines
 # them (a test checks that they agree), here so that the parser is built without Pinocchio.
 SCENARIOS = ("trajectory", "pickplace", "rotation", "interaction", "wall", "letgo")
+LESSONS = ("teach",)  # teach and replay: a study of its own (sixplusthree.path.teach)
 DEFAULT_DURATION_S = {"trajectory": 4.0, "pickplace": 9.0, "rotation": 8.0, "interaction": 9.0, "wall": 3.0,
                       "letgo": 3.0}
 RATE_RANGE_HZ = (500.0, 10000.0)
@@ -31,10 +32,12 @@ def register(sub) -> None:
             "16384 counts/turn, per-leg computed torque (eq. 43) or the collaborative mode (eq. 44, Algorithm 1, "
             "double-threshold switch, virtual walls) with a spring-damper hand. Scenarios: "
             + ", ".join(f"{s} ({DEFAULT_DURATION_S[s]:g} s)" for s in SCENARIOS)
-            + f". Budget: duration x rate <= {MAX_STEPS} steps."
+            + "; teach: the hand guides the robot through poses (--waypoints, or a default lesson with rotations), "
+            "the switch records each pause as a waypoint (waypoints.yaml), the robot replays them in position control."
+            + f" Budget: duration x rate <= {MAX_STEPS} steps."
         ),
     )
-    p.add_argument("scenario", choices=SCENARIOS)
+    p.add_argument("scenario", choices=SCENARIOS + LESSONS)
     add_params_argument(p)
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time in s (default: the scenario's)")
@@ -58,7 +61,16 @@ def register(sub) -> None:
                    help="PD bandwidth in user guidance (eq. 44: its error is the self-motion that drives beta; default: --bandwidth-hz)")
     p.add_argument("--damping-nms", type=float, default=None, metavar="B",
                    help="damping of the collaborative mode per motor, N m s/rad (default 0.05)")
-    p.add_argument("--no-animation", action="store_true", help="skip the meshcat animation HTML")
+    p.add_argument("--waypoints", default=None, metavar="FILE",
+                   help="teach: the intended poses, a waypoint file (YAML/CSV as path check reads; position_mm and rpy_deg "
+                        "taught, the first the start; default: a lesson of five poses with 10-20 deg rotations)")
+    p.add_argument("--move-s", type=float, default=None, metavar="T",
+                   help="teach: the hand's move from pose to pose, s, in [0.2, 10] (default 0.8)")
+    p.add_argument("--pause-s", type=float, default=None, metavar="T",
+                   help="teach: the hand's pause at each pose, s, in [0.25, 10] (default 0.7)")
+    p.add_argument("--hold-s", type=float, default=None, metavar="T",
+                   help="teach: the replay holds the last pose this long, s, in [0, 10] (default 0.3)")
+    p.add_argument("--no-animation", action="store_true", help="skip the meshcat animation HTML (no animation in teach)")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (replaced as a whole on success)")
     p.set_defaults(handler=run)
 
@@ -69,6 +81,11 @@ def run(args) -> int:
     from ..control.scenarios import ScenarioOptions, check_options
     from ..parameters import load_parameters
 
+    if args.scenario in LESSONS:
+        return run_teach(args)
+    for flag in ("waypoints", "move_s", "pause_s", "hold_s"):
+        if getattr(args, flag) is not None:
+            raise InputError(f"--{flag.replace('_', '-')}: only for scenario 'teach'")
     if args.duration is not None:
         finite("--duration", [args.duration])
     finite("--rate-hz", [args.rate_hz])
@@ -94,6 +111,54 @@ def run(args) -> int:
     s = run_study_command(args, SCENARIO, ScenarioStudyOptions(args.scenario, options))  # preflight before loading
     _print(args, s)
     return 0
+
+
+TEACH_UNUSED = (("duration", "--duration", "its length is the poses x (--move-s + --pause-s)"),
+                ("release_s", "--release-s", "the hand holds on"),
+                ("hand_amplitude_mm", "--hand-amplitude-mm", "the hand goes to the poses"),
+                ("hand_frequency_hz", "--hand-frequency-hz", "the hand goes to the poses"),
+                ("coulomb_nm", "--coulomb-nm", "the plant is frictionless"), ("viscous_nms", "--viscous-nms", "the plant is frictionless"))
+
+
+def run_teach(args) -> int:
+    """``sixplusthree simulate teach`` (and ``path teach``): the teach-and-replay study
+    (:data:`sixplusthree.path.teach.TEACH`) with the flags checked in their units; returns the exit status."""
+    from dataclasses import replace
+
+    from ..path.teach import TEACH, TeachOptions
+
+    for dest, flag, why in TEACH_UNUSED:
+        if getattr(args, dest, None):
+            raise InputError(f"{flag}: not used by scenario 'teach' ({why})")
+    o = TeachOptions(waypoints=getattr(args, "waypoints", None), mounting=getattr(args, "mounting", "upright"),
+                     rate_hz=args.rate_hz)
+    for dest in ("move_s", "pause_s", "hold_s"):
+        v = getattr(args, dest, None)
+        if v is not None:
+            finite(f"--{dest.replace('_', '-')}", [v])
+            o = replace(o, **{dest: v})
+    if hasattr(args, "bandwidth_hz"):
+        o = replace(o, controller=_controller_options(args))
+    finite("--rate-hz", [args.rate_hz])
+    s = run_study_command(args, TEACH, o)
+    print_teach(args, s)
+    return 0
+
+
+def print_teach(args, s: dict) -> None:
+    """The teach-and-replay summary ``s`` in a few lines (mm, deg)."""
+    import math
+
+    print(f"taught            {s['n_taught_poses']} poses ({s['params']}, {s['rate_hz']:g} Hz), the switch saw "
+          f"{s['n_recorded_poses']} pauses at " + ", ".join(f"{t:.3f}" for t in s["record_t_s"]) + " s")
+    if s["recorded_position_error_max_m"] is not None:
+        print(f"recorded          within {s['recorded_position_error_max_m'] * 1e3:.3f} mm and "
+              f"{math.degrees(s['recorded_orientation_error_max_rad']):.3f} deg of the intended poses")
+    print(f"replay            within {s['replay_position_error_max_m'] * 1e3:.3f} mm and "
+          f"{math.degrees(s['replay_orientation_error_max_rad']):.3f} deg at the poses, motors within "
+          f"{s['replay_joint_error_max_rad']:.2e} rad (threshold {s['position_threshold_rad']:g} rad); "
+          f"tracking max {s['replay_tracking_error_max_m'] * 1e3:.3f} mm")
+    print(f"wrote {args.out} (waypoints.yaml: the recorded poses)")
 
 
 def _hand_options(args):

@@ -14,7 +14,10 @@ Scenarios (``SCENARIOS``):
   the perceived inertia estimated as in Sec. XI;
 * ``wall``: the hand pulls 10 mm beyond a virtual wall at x = +50 mm and back;
 * ``letgo``: the hand drags the platform by (60, 40, 30) mm and lets go (0.1 s after its
-  target stopped, or at ``release_s``); the robot must stop and hold where it was left.
+  target stopped, or at ``release_s``); the robot must stop and hold where it was left;
+* ``teach`` (``LESSONS``, a study of its own, :data:`sixplusthree.path.teach.TEACH`): the hand
+  guides the robot through poses in the collaborative mode, the switch records each pause as a
+  waypoint, and the recorded waypoints are replayed in position control.
 
 :func:`run_scenario` returns a :class:`ScenarioResult` (time series and summary, the
 measures of :mod:`.measures`); the loop itself is :func:`sixplusthree.simulation.loop.run_loop`.
@@ -48,6 +51,7 @@ if TYPE_CHECKING:
 
 SCENARIOS = ("trajectory", "pickplace", "rotation", "interaction", "wall", "letgo")
 POSITION_SCENARIOS = ("trajectory", "pickplace", "rotation")
+LESSONS = ("teach",)  # scenarios with their own study and options (sixplusthree.path.teach), not run_scenario
 DEFAULT_DURATION_S = {"trajectory": 4.0, "pickplace": 9.0, "rotation": 8.0, "interaction": 9.0, "wall": 3.0,
                       "letgo": 3.0}
 MIN_DURATION_S = {"trajectory": 3.0, "pickplace": 6.0, "rotation": 5.0, "interaction": 1.5, "wall": 1.5,

@@ -2,8 +2,10 @@
 modelled as a spring-damper between the platform frame and a moving target.
 
 Wrench on the platform (at its origin, base axes):
-f = K (x_t - p) + D (x_t' - p'), m = K_r log3(Q_t Q^T) - D_r omega (the hand also holds the
-orientation, as a hand grasping the end-effector does). The targets of the paper's experiment
+f = K (x_t - p) + D (x_t' - p'), m = K_r log3(Q_t Q^T) + D_r (omega_t - omega) (the hand also
+holds the orientation, as a hand grasping the end-effector does: Q_t is the grasp's fixed
+orientation, omega_t = 0, or, for a target with ``orientation_at(t) -> (Q_t, omega_t)``, a
+moving one: the hand then turns the platform too, as in teaching poses). The targets of the paper's experiment
 (Figs. 15-17): oscillations of about +-150 mm in x, then y, at about 1.5 Hz, then +-100 mm in z
 at about 2.3 Hz, each with raised-cosine ramps of the amplitude so that the hand starts and
 stops smoothly. The hand can let go (zero wrench after ``release_s``).
@@ -134,5 +136,10 @@ class SimulatedHand:
         x, v = self.target.at(t)
         o = self.o
         w[:3] = o.stiffness * (x - p) + o.damping * (v - twist[:3])
-        w[3:] = o.rot_stiffness * pin.log3(self.Q_target @ Q.T) - o.rot_damping * twist[3:]
+        turning = getattr(self.target, "orientation_at", None)
+        if turning is None:
+            w[3:] = o.rot_stiffness * pin.log3(self.Q_target @ Q.T) - o.rot_damping * twist[3:]
+        else:
+            Qt, wt = turning(t)
+            w[3:] = o.rot_stiffness * pin.log3(Qt @ Q.T) + o.rot_damping * (wt - twist[3:])
         return w
