@@ -142,3 +142,21 @@ def test_os_errors_while_writing_are_one_line(capsys, work, monkeypatch):
             monkeypatch.setattr(Path, "write_bytes", full)
             o.write("a.html", "x")
     assert list(work.iterdir()) == []
+
+
+def test_stage_cache_that_cannot_be_written_says_why(tmp_path):
+    """A stage cache on a path that cannot hold folders stores nothing and keeps the reason
+    (the report prints it) instead of skipping silently."""
+    from sixplusthree.report.cache import StageCache
+
+    blocker = tmp_path / "cache"
+    blocker.write_text("a file where the cache folder should be")
+    files = tmp_path / "files"
+    files.mkdir()
+    (files / "summary.json").write_text("{}")
+    cache = StageCache(blocker, scope="prototype")
+    assert cache.put("stage/x", "k", {"status": "ok"}, files) is None
+    assert cache.last_error is not None and str(blocker) in cache.last_error
+    good = StageCache(tmp_path / "ok", scope="prototype")
+    assert good.put("stage/x", "k", {"status": "ok"}, files) is not None
+    assert good.last_error is None

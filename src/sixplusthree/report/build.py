@@ -163,6 +163,10 @@ def build_report(out: str | Path, options: ReportOptions | None = None, stages: 
             else:
                 how = f"FAILED in {rec['elapsed_s']:.1f} s: {rec['error']}"
             log(f"sixplusthree report: [{i:2d}/{len(stages)}] {st.key}: {how}")
+            if cache.last_error is not None:
+                log(f"sixplusthree report: [{i:2d}/{len(stages)}] {st.key}: not cached: {cache.last_error}; "
+                    "the report is complete, the next run recomputes this stage")
+                cache.last_error = None
             rec["files"], rec["mapping"], rec["study_md"] = [], {}, None
             if files is not None:
                 for rel in _files(files):

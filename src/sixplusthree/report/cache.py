@@ -97,6 +97,7 @@ class StageCache:
     def __init__(self, root: Path | None, scope: str = "default"):
         self.root = Path(root) if root is not None else None
         self.scope = scope  # the parameter set's name: entries of the two sets do not evict each other
+        self.last_error: str | None = None  # why the last put() stored nothing (e.g. a full disk)
 
     def _dir(self, stage_id: str, key: str) -> Path:
         assert self.root is not None
@@ -122,7 +123,9 @@ class StageCache:
 
     def put(self, stage_id: str, key: str, record: dict, files: Path) -> Path | None:
         """Store a finished stage (its files are copied); returns the entry's files folder.
-        A cache that cannot be written is skipped (the report does not depend on it)."""
+        A cache that cannot be written is skipped (the report does not depend on it); the reason
+        is kept in ``last_error`` for the caller to tell the user."""
+        self.last_error = None
         if self.root is None:
             return None
         final = self._dir(stage_id, key)
@@ -135,9 +138,10 @@ class StageCache:
             if final.exists():
                 shutil.rmtree(final, ignore_errors=True)
             os.replace(tmp, final)
-        except OSError:
+        except OSError as exc:
             if tmp is not None:
                 shutil.rmtree(tmp, ignore_errors=True)
+            self.last_error = f"{exc.strerror or type(exc).__name__} ({self.root})"
             return None
         except BaseException:  # Ctrl-C while storing: no half entry
             if tmp is not None:
