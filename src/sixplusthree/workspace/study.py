@@ -87,14 +87,12 @@ def orientational_csv(res: ori.OrientationalResult) -> bytes:
     """``rays.csv``: one row per (torsion_deg, azimuth_deg): max_tilt_deg (negative where theta = 0
     fails), the limit and pairs that stopped the ray, beta_i_rad with ``optimise_beta``."""
     S, A = np.meshgrid(res.sigma, res.phi, indexing="ij")
-    n_a = res.phi.size
     pairs = np.array(["; ".join("-".join(p) for p in pr) for pr in res.pairs], dtype=object) if res.pairs else np.full(S.size, "", dtype=object)
     cols = {"torsion_deg": np.degrees(S).ravel(), "azimuth_deg": np.degrees(A).ravel(), "max_tilt_deg": np.degrees(res.max_tilt).ravel(),
             "stopped_by": res.stopped_by.ravel(), "pairs": pairs}
     if res.beta_at_end is not None:
         for i in range(3):
             cols[f"beta{i + 1}_rad"] = res.beta_at_end[..., i].ravel()
-    del n_a
     return csv_table(cols)
 
 
