@@ -366,8 +366,21 @@ def test_path_simulate_command(cli, work):
     assert (work / "o" / "tracking_error.png").is_file()
 
 
+def test_teach_reports_a_move_the_switch_does_not_see(cli, work):
+    """A 20 mm move along x in 0.8 s: the hand deflects the robot in position control (about 8 mm
+    under 16 N) without any motor reaching the switch's 0.1 rad/s, so guidance never starts: the
+    summary says no pose was recorded (errors null, no replay) and the command says so."""
+    (work / "w.yaml").write_text("waypoints:\n  - {position_mm: [0, 0, 350]}\n  - {position_mm: [20, 0, 350]}\n")
+    code, out, err = cli("simulate", "teach", "--waypoints", "w.yaml", "--rate-hz", "500", "--pause-s", "0.4", "--out", "o")
+    assert code == 0, err
+    s = json.loads((work / "o" / "summary.json").read_text())
+    assert s["n_recorded_poses"] == 0 and s["all_poses_recorded"] is False and s["n_mode_switches"] == 0
+    assert s["recorded_position_error_max_m"] is None and s["replay_position_error_max_m"] is None
+    assert "NOT every pose: 0 pauses for 1 poses" in out and s["figures"] == ["teach.png"]
+
+
 TEACH_FILES = {"one.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n",
-               "near.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n  - {position_mm: [5, 0, 350], rpy_deg: [0, 0, 3]}\n",
+               "near.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n  - {position_mm: [0.5, 0, 350], rpy_deg: [0, 0, 0.5]}\n",
                "far.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n  - {position_mm: [0, 0, 700]}\n",
                "bad.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n  - {rpy_deg: [0, 0, 30]}\n"}
 
@@ -382,7 +395,7 @@ TEACH_FILES = {"one.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n",
     ("simulate", ("--waypoints", "missing.yaml"), "missing.yaml"),
     ("simulate", ("--waypoints", "bad.yaml"), "waypoint 1: position_mm: missing"),
     ("simulate", ("--waypoints", "one.yaml"), "a path needs at least two waypoints"),
-    ("simulate", ("--waypoints", "near.yaml"), "waypoint 1: 5 mm and 3 deg from waypoint 0"),
+    ("simulate", ("--waypoints", "near.yaml"), "waypoint 1: 0.5 mm and 0.5 deg from waypoint 0; successive poses must differ"),
     ("path", ("--waypoints", "far.yaml"), "waypoint 1: unreachable with beta at 90 deg"),
 ])
 def test_teach_bad_options(cli, work, command, args, message):

@@ -154,10 +154,16 @@ def print_teach(args, s: dict) -> None:
     if s["recorded_position_error_max_m"] is not None:
         print(f"recorded          within {s['recorded_position_error_max_m'] * 1e3:.3f} mm and "
               f"{math.degrees(s['recorded_orientation_error_max_rad']):.3f} deg of the intended poses")
-    print(f"replay            within {s['replay_position_error_max_m'] * 1e3:.3f} mm and "
-          f"{math.degrees(s['replay_orientation_error_max_rad']):.3f} deg at the poses, motors within "
-          f"{s['replay_joint_error_max_rad']:.2e} rad (threshold {s['position_threshold_rad']:g} rad); "
-          f"tracking max {s['replay_tracking_error_max_m'] * 1e3:.3f} mm")
+    else:
+        print(f"recorded          NOT every pose: {s['n_recorded_poses']} pauses for {s['n_taught_poses']} poses "
+              "(a move the switch did not see: make it larger or faster, --move-s)")
+    if s["replay_position_error_max_m"] is not None:
+        print(f"replay            within {s['replay_position_error_max_m'] * 1e3:.3f} mm and "
+              f"{math.degrees(s['replay_orientation_error_max_rad']):.3f} deg at the poses, motors within "
+              f"{s['replay_joint_error_max_rad']:.2e} rad (threshold {s['position_threshold_rad']:g} rad); "
+              f"tracking max {s['replay_tracking_error_max_m'] * 1e3:.3f} mm")
+    else:
+        print("replay            none (no pose recorded)")
     print(f"wrote {args.out} (waypoints.yaml: the recorded poses)")
 
 

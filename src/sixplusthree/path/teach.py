@@ -54,7 +54,7 @@ DEFAULT_LESSON = (_pose((0, 0, 350), (0, 0, 0)), _pose((60, 40, 350), (0, 10, 0)
                   _pose((-60, -40, 310), (-10, 0, -20)))
 RATE_RANGE_HZ = (500.0, 10_000.0)
 MAX_STEPS = 40_000  # teaching: poses x (move + pause) x rate, as the other scenarios' budget
-MIN_MOVE_M, MIN_MOVE_RAD = 0.02, math.radians(10.0)  # smaller moves may stay below the switch's thresholds
+MIN_MOVE_M, MIN_MOVE_RAD = 0.001, math.radians(1.0)  # successive poses closer than both are one pose
 ANGLE_BOUND_RAD = math.radians(1.0)  # the orientation the tests hold the recorded and replayed poses to
 
 
@@ -89,8 +89,10 @@ class TeachOptions:
 
     def validate(self) -> None:
         """Raise :class:`~sixplusthree.errors.InputError` naming the flag, in its units, when the
-        poses are fewer than two or too close in turn for the switch to see the move, or the
-        move/pause durations (s), the rate (Hz) or the step budget are out of range."""
+        poses are fewer than two or two in turn are the same pose (within 1 mm and 1 deg), or the
+        move/pause durations (s), the rate (Hz) or the step budget are out of range. (Whether the
+        switch sees a move depends on how hard the hand pulls the robot out of position control:
+        the summary says how many pauses it saw.)"""
         for name in ("move_s", "pause_s"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.2 <= v <= 10.0):
@@ -114,8 +116,8 @@ class TeachOptions:
             d, a = float(np.linalg.norm(P[i] - P[i - 1])), float(relative_rotation_angle(R[i - 1], R[i]))
             if d < MIN_MOVE_M and a < MIN_MOVE_RAD:
                 raise InputError(f"{where}: waypoint {i}: {d * 1e3:.3g} mm and {math.degrees(a):.3g} deg from waypoint "
-                                 f"{i - 1}; a taught move must go at least {MIN_MOVE_M * 1e3:g} mm or "
-                                 f"{math.degrees(MIN_MOVE_RAD):g} deg (the switch must see it)")
+                                 f"{i - 1}; successive poses must differ by at least {MIN_MOVE_M * 1e3:g} mm or "
+                                 f"{math.degrees(MIN_MOVE_RAD):g} deg")
         steps = (len(P) - 1) * (self.move_s + self.pause_s) * self.rate_hz
         if round(steps) > MAX_STEPS:
             raise InputError(f"poses x (--move-s + --pause-s) x --rate-hz = {len(P) - 1} x {self.move_s + self.pause_s:g} s "
@@ -245,10 +247,13 @@ def _rpy(Q) -> np.ndarray:
 
 def replay(robot: Robot, result: TeachResult, progress: bool = False) -> TeachResult:
     """Plan the recorded waypoints (quintic, beta as recorded, at the lesson's rate) and track
-    them in position control (eq. 43); fills ``plan`` and ``replay``."""
+    them in position control (eq. 43); fills ``plan`` and ``replay`` (left None when the switch
+    saw no pause: nothing to replay)."""
     from .plan import PlanOptions, plan_path
     from .simulate import simulate_plan
 
+    if len(result.recorded) < 2:
+        return result
     o = result.options
     plan = plan_path(robot, result.recorded, PlanOptions(rate_hz=o.rate_hz, hold_s=o.hold_s, mounting=o.mounting))
     result.plan = plan
@@ -265,7 +270,8 @@ def summarise(r: TeachResult) -> dict:
     o = r.options
     s: dict = {"scenario": "teach", "params": r.params, "rate_hz": float(o.rate_hz), "move_s": float(o.move_s),
                "pause_s": float(o.pause_s), "mounting": o.mounting, "waypoints_file": o.waypoints,
-               "n_taught_poses": P, "n_recorded_poses": len(rec), "n_mode_switches": r.switches,
+               "n_taught_poses": P, "n_recorded_poses": len(rec), "all_poses_recorded": len(rec) == P,
+               "n_mode_switches": r.switches,
                "teach_duration_s": float(o.duration_s(P + 1)), "record_t_s": [float(v) for v in r.record_t[1:]],
                "position_threshold_rad": float(r.threshold_rad), "angle_bound_rad": ANGLE_BOUND_RAD}
     s["recorded_position_error_m"] = s["recorded_orientation_error_rad"] = None
@@ -279,6 +285,10 @@ def summarise(r: TeachResult) -> dict:
         s["recorded_orientation_error_max_rad"] = float(np.max(oe))
     s["recorded_beta_range_rad"] = [float(min(w.beta.min() for w in r.recorded)),
                                     float(max(w.beta.max() for w in r.recorded))]
+    for k in ("replay_position_error_m", "replay_position_error_max_m", "replay_orientation_error_max_rad",
+              "replay_joint_error_max_rad", "replay_tracking_error_max_m", "replay_tracking_error_rms_m",
+              "replay_orientation_tracking_error_max_rad", "replay_duration_s", "replay_torque_peak_nm"):
+        s[k] = None
     if r.replay is not None:
         pl, res = r.plan, r.replay
         idx = np.minimum(np.round(pl.waypoint_t / pl.reference.dt).astype(int), len(res.t) - 1)
@@ -354,8 +364,9 @@ def report_markdown(s: dict) -> str:
                      + ".")
     else:
         lines.append(f"The switch saw {s['n_recorded_poses']} pauses for {s['n_taught_poses']} taught poses: the recorded "
-                     "poses are not compared one by one (longer --pause-s or --move-s).")
-    if "replay_position_error_max_m" in s:
+                     "poses are not compared one by one (a move the switch does not see is one where the hand does not "
+                     "pull the robot out of position control: a larger or faster move, --move-s).")
+    if s["replay_position_error_max_m"] is not None:
         lines += ["", f"Replay in position control (eq. 43, {s['replay_duration_s']:.3f} s): at the recorded poses the "
                   f"platform is within {s['replay_position_error_max_m'] * 1e3:.3f} mm and "
                   f"{math.degrees(s['replay_orientation_error_max_rad']):.3f} deg, the motors within "
@@ -371,13 +382,12 @@ def compute(robot: Robot, options: TeachOptions, progress: bool = False) -> Teac
     """Teach (:func:`teach`), replay (:func:`replay`) and draw the figures (the taught motion,
     the replay's tracking error and torques)."""
     from ..control.figures import scenario_figures
+    from ..figures import pyplot
     from ..io import png_bytes
 
     r = replay(robot, teach(robot, options, progress), progress)
     r.figures["teach.png"] = png_bytes(figure(r))
-    from ..figures import pyplot
-
-    for name, fig in scenario_figures(r.replay).items():
+    for name, fig in (scenario_figures(r.replay) if r.replay is not None else {}).items():
         if name in ("tracking_error.png", "torques.png"):
             r.figures[f"replay_{name}"] = png_bytes(fig)
         else:
