@@ -281,7 +281,7 @@ def test_parser_imports_nothing_heavy():
 
 # ------------------------------------------------------------------------------ teach and replay
 def test_teach_and_replay_recovers_the_taught_poses(robot_proto, checker, tmp_path):
-    """Two poses with 20 and 25 deg rotations taught by the simulated hand (a wrench) in the
+    """Two poses rotated 22 and 18 deg taught by the simulated hand (a wrench) in the
     collaborative mode: the switch detects both pauses, the recorded poses are within 0.6 mm (the
     switch's position threshold, 0.002 rad, at the 0.3 m links) and 1 deg of the intended ones,
     the recorded file reads back and passes the path check, and the replay in position control
