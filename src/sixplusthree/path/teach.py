@@ -407,4 +407,4 @@ def write(r: TeachResult, out: OutputSet) -> None:
 
 
 #: the teach-and-replay study of ``simulate teach`` and ``path teach``
-TEACH = Study("control.teach", "Teach and replay (Sec. X-B, X-C, Video-2)", TeachOptions, compute, write)
+TEACH = Study("path.teach", "Teach and replay (Sec. X-B, X-C, Video-2)", TeachOptions, compute, write)
