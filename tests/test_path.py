@@ -288,9 +288,10 @@ def test_teach_and_replay_recovers_the_taught_poses(robot_proto, checker, tmp_pa
     reaches every recorded pose within 0.6 mm and 1 deg, each motor within the switch's threshold
     of the recorded angles."""
     from sixplusthree.orientation import relative_rotation_angle, rpy_matrix
-    from sixplusthree.path.teach import ANGLE_BOUND_RAD, TeachOptions, replay, teach
+    from sixplusthree.path.teach import TeachOptions, replay, teach
 
     d = math.radians
+    angle_bound = d(1.0)
     poses = (((0.0, 0.0, 0.35), (0.0, 0.0, 0.0)), ((0.05, 0.03, 0.34), (0.0, d(10), d(20))),
              ((-0.03, -0.02, 0.33), (d(-10), 0.0, d(-15))))
     opts = TeachOptions(poses=poses, move_s=0.6, pause_s=0.5, rate_hz=500, hold_s=0.2)
@@ -305,11 +306,11 @@ def test_teach_and_replay_recovers_the_taught_poses(robot_proto, checker, tmp_pa
     assert check_plan(robot_proto, plan, checker).failure is None
     s = replay(robot_proto, r).summary()
     threshold_m = 0.002 * 0.3
-    assert s["n_recorded_poses"] == 2 and s["position_threshold_rad"] == 0.002 and ANGLE_BOUND_RAD == d(1)
+    assert s["n_recorded_poses"] == 2 and s["position_threshold_rad"] == 0.002
     assert s["recorded_position_error_max_m"] < threshold_m
-    assert s["recorded_orientation_error_max_rad"] < ANGLE_BOUND_RAD
+    assert s["recorded_orientation_error_max_rad"] < angle_bound
     assert s["replay_joint_error_max_rad"] < s["position_threshold_rad"]
-    assert s["replay_position_error_max_m"] < threshold_m and s["replay_orientation_error_max_rad"] < ANGLE_BOUND_RAD
+    assert s["replay_position_error_max_m"] < threshold_m and s["replay_orientation_error_max_rad"] < angle_bound
 
 
 def test_simulate_teach_command(cli, work):

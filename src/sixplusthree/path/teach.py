@@ -55,7 +55,6 @@ DEFAULT_LESSON = (_pose((0, 0, 350), (0, 0, 0)), _pose((60, 40, 350), (0, 10, 0)
 RATE_RANGE_HZ = (500.0, 10_000.0)
 MAX_STEPS = 40_000  # teaching: poses x (move + pause) x rate, as the other scenarios' budget
 MIN_MOVE_M, MIN_MOVE_RAD = 0.001, math.radians(1.0)  # successive poses closer than both are one pose
-ANGLE_BOUND_RAD = math.radians(1.0)  # the orientation the tests hold the recorded and replayed poses to
 
 
 @dataclass(frozen=True)
@@ -273,7 +272,7 @@ def summarise(r: TeachResult) -> dict:
                "n_taught_poses": P, "n_recorded_poses": len(rec), "all_poses_recorded": len(rec) == P,
                "n_mode_switches": r.switches,
                "teach_duration_s": float(o.duration_s(P + 1)), "record_t_s": [float(v) for v in r.record_t[1:]],
-               "position_threshold_rad": float(r.threshold_rad), "angle_bound_rad": ANGLE_BOUND_RAD}
+               "position_threshold_rad": float(r.threshold_rad)}
     s["recorded_position_error_m"] = s["recorded_orientation_error_rad"] = None
     s["recorded_position_error_max_m"] = s["recorded_orientation_error_max_rad"] = None
     if len(rec) == P:
