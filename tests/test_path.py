@@ -328,6 +328,9 @@ def test_simulate_teach_command(cli, work):
     assert s["n_recorded_poses"] == 1 and s["recorded_orientation_error_max_rad"] < math.radians(1)
     assert {"teach.png", "replay_tracking_error.png"} <= set(s["figures"])
     assert all((work / "o" / n).is_file() for n in s["figures"])
+    rows = (work / "o" / "teach_timeseries.csv").read_text().splitlines()
+    assert len(rows) == 1 + round(0.9 * 500) and "mode" in rows[0].split(",")
+    assert (work / "o" / "replay_timeseries.csv").is_file()
     code, out, err = cli("path", "check", "--waypoints", "o/waypoints.yaml", "--rate-hz", "100", "--out", "c")
     assert code == 0, err
     assert json.loads((work / "c" / "summary.json").read_text())["feasible"] is True

@@ -395,11 +395,19 @@ def compute(robot: Robot, options: TeachOptions, progress: bool = False) -> Teac
 
 
 def write(r: TeachResult, out: OutputSet) -> None:
-    """``waypoints.yaml`` (the recorded waypoints, the form ``path check`` reads), the figures
-    and ``report.md`` through the output set."""
+    """``waypoints.yaml`` (the recorded waypoints, the form ``path check`` reads), the time series
+    of the taught run and of the replay (``teach_timeseries.csv``, ``replay_timeseries.csv``: the
+    columns of the ``simulate`` scenarios, :func:`~sixplusthree.control.study.timeseries_columns`),
+    the figures and ``report.md`` through the output set."""
+    from ..control.scenarios import ScenarioResult
+    from ..control.study import timeseries_columns
+    from ..io import csv_table
     from .waypoints import waypoints_yaml
 
     out.write("waypoints.yaml", waypoints_yaml(r.recorded).encode())
+    out.write("teach_timeseries.csv", csv_table(timeseries_columns(ScenarioResult(name="teach", **r.teach))))
+    if r.replay is not None:
+        out.write("replay_timeseries.csv", csv_table(timeseries_columns(r.replay)))
     for name, data in r.figures.items():
         out.write(name, data)
     out.write("report.md", report_markdown(r.summary()).encode())
