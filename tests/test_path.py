@@ -313,6 +313,29 @@ def test_teach_and_replay_recovers_the_taught_poses(robot_proto, checker, tmp_pa
     assert s["replay_position_error_max_m"] < threshold_m and s["replay_orientation_error_max_rad"] < angle_bound
 
 
+def test_lesson_target_velocities_are_the_derivatives():
+    """The hand's target between two poses: its velocity and angular velocity (base axes) equal
+    the central differences of its position and orientation (log3(Q(t+h) Q(t-h)^T) / 2h), it
+    rests at the poses during the pauses and ends at the last pose."""
+    import pinocchio as pin
+
+    from sixplusthree.orientation import rpy_matrix
+    from sixplusthree.path.teach import LessonTarget
+
+    P = np.array([[0.0, 0.0, 0.35], [0.06, 0.04, 0.31], [-0.02, 0.0, 0.33]])
+    R = np.array([np.eye(3), rpy_matrix(0.1, 0.2, 0.4), rpy_matrix(-0.2, 0.0, -0.3)])
+    g = LessonTarget(P, R, move_s=0.8, pause_s=0.5)
+    h = 1e-6
+    for t in (0.1, 0.4, 0.75, 1.5, 1.9):
+        (x, v), (Q, w) = g.at(t), g.orientation_at(t)
+        assert np.allclose(v, (g.at(t + h)[0] - g.at(t - h)[0]) / (2 * h), atol=1e-7)
+        w_fd = pin.log3(g.orientation_at(t + h)[0] @ g.orientation_at(t - h)[0].T) / (2 * h)
+        assert np.allclose(w, w_fd, atol=1e-7) and np.linalg.norm(w) > 0.01
+    for t, k in ((1.0, 1), (2.2, 2), (9.0, 2)):
+        (x, v), (Q, w) = g.at(t), g.orientation_at(t)
+        assert np.allclose(x, P[k]) and np.allclose(Q, R[k]) and not v.any() and not w.any()
+
+
 def test_simulate_teach_command(cli, work):
     """``simulate teach --waypoints``: the summary's keys are SI, the recorded waypoint file loads
     in ``path check`` (feasible), the figures are written."""
