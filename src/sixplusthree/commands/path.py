@@ -18,7 +18,7 @@ def _common(p) -> None:
     add_params_argument(p)
     p.add_argument("--waypoints", required=True, metavar="FILE",
                    help="waypoint file, YAML (.yaml/.yml) or CSV (.csv): position_mm, rpy_deg, beta_deg | gripper_mm | "
-                        "beta: free, time_s (see the README)")
+                        "beta: free, time_s (see docs/command-line.md)")
     p.add_argument("--rate-hz", type=float, default=2000.0, metavar="F",
                    help="control rate, Hz, in [100, 10000] (default 2000)")
     p.add_argument("--time-law", choices=TIME_LAWS, default="quintic",
