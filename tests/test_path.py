@@ -344,10 +344,10 @@ def test_simulate_teach_command(cli, work):
     (work / "w.yaml").write_text("waypoints:\n  - {position_mm: [0, 0, 350]}\n"
                                  "  - {position_mm: [40, 0, 340], rpy_deg: [0, 0, 25], time_s: 3}\n")
     code, out, err = cli("simulate", "teach", "--waypoints", "w.yaml", "--rate-hz", "500", "--move-s", "0.5",
-                         "--pause-s", "0.4", "--hold-s", "0.1", "--out", "o")
+                         "--pause-s", "0.4", "--hold-s", "0.1", "--coulomb-nm", "0.01", "--out", "o")
     assert code == 0, err
     s = json.loads((work / "o" / "summary.json").read_text())
-    assert offending_keys(s) == []
+    assert offending_keys(s) == [] and s["friction"] == {"coulomb_nm": 0.01, "viscous_nms": 0.0}
     assert s["n_recorded_poses"] == 1 and s["recorded_orientation_error_max_rad"] < math.radians(1)
     assert {"teach.png", "replay_tracking_error.png"} <= set(s["figures"])
     assert all((work / "o" / n).is_file() for n in s["figures"])
@@ -418,6 +418,7 @@ TEACH_FILES = {"one.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n",
     ("simulate", ("--pause-s", "0.2"), "--pause-s 0.2: too short for the switch"),
     ("simulate", ("--move-s", "nan"), "--move-s"),
     ("simulate", ("--duration", "3"), "--duration: not used by scenario 'teach'"),
+    ("simulate", ("--coulomb-nm", "-1"), "--coulomb-nm: -1 N m is out of the allowed range [0, 10] N m"),
     ("simulate", ("--rate-hz", "10000"), "exceeds the budget of 40000 steps"),
     ("simulate", ("--waypoints", "missing.yaml"), "missing.yaml"),
     ("simulate", ("--waypoints", "bad.yaml"), "waypoint 1: position_mm: missing"),

@@ -89,17 +89,10 @@ def run(args) -> int:
     if args.duration is not None:
         finite("--duration", [args.duration])
     finite("--rate-hz", [args.rate_hz])
-    in_range("--coulomb-nm", [args.coulomb_nm], 0.0, FRICTION_LIMIT, "N m")
     if args.release_s is not None:
         finite("--release-s", [args.release_s])
-    in_range("--viscous-nms", [args.viscous_nms], 0.0, FRICTION_LIMIT, "N m s/rad")
-    friction = None
-    if args.coulomb_nm or args.viscous_nms:
-        from ..simulation.plant import Friction
-
-        friction = Friction(viscous=args.viscous_nms, coulomb=args.coulomb_nm)  # ParameterError if < 0
     options = ScenarioOptions(duration_s=args.duration, rate_hz=args.rate_hz, mounting=args.mounting,
-                              friction=friction, release_s=args.release_s, animation=not args.no_animation,
+                              friction=_friction(args), release_s=args.release_s, animation=not args.no_animation,
                               hand=_hand_options(args), controller=_controller_options(args))
     check_options(args.scenario, options)  # one-line error before any work
     params = load_parameters(args.params)
@@ -116,8 +109,7 @@ def run(args) -> int:
 TEACH_UNUSED = (("duration", "--duration", "its length is the poses x (--move-s + --pause-s)"),
                 ("release_s", "--release-s", "the hand holds on"),
                 ("hand_amplitude_mm", "--hand-amplitude-mm", "the hand goes to the poses"),
-                ("hand_frequency_hz", "--hand-frequency-hz", "the hand goes to the poses"),
-                ("coulomb_nm", "--coulomb-nm", "the plant is frictionless"), ("viscous_nms", "--viscous-nms", "the plant is frictionless"))
+                ("hand_frequency_hz", "--hand-frequency-hz", "the hand goes to the poses"))
 
 
 def run_teach(args) -> int:
@@ -138,7 +130,7 @@ def run_teach(args) -> int:
             finite(f"--{dest.replace('_', '-')}", [v])
             o = replace(o, **{dest: v})
     if hasattr(args, "bandwidth_hz"):
-        o = replace(o, controller=_controller_options(args))
+        o = replace(o, controller=_controller_options(args), friction=_friction(args))
     finite("--rate-hz", [args.rate_hz])
     s = run_study_command(args, TEACH, o)
     print_teach(args, s)
@@ -165,6 +157,17 @@ def print_teach(args, s: dict) -> None:
     else:
         print("replay            none (no pose recorded)")
     print(f"wrote {args.out} (waypoints.yaml: the recorded poses)")
+
+
+def _friction(args):
+    """The plant's motor friction of ``--coulomb-nm`` and ``--viscous-nms`` (checked), None when both are 0."""
+    in_range("--coulomb-nm", [args.coulomb_nm], 0.0, FRICTION_LIMIT, "N m")
+    in_range("--viscous-nms", [args.viscous_nms], 0.0, FRICTION_LIMIT, "N m s/rad")
+    if not (args.coulomb_nm or args.viscous_nms):
+        return None
+    from ..simulation.plant import Friction
+
+    return Friction(viscous=args.viscous_nms, coulomb=args.coulomb_nm)  # ParameterError if < 0
 
 
 def _hand_options(args):

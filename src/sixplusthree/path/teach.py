@@ -62,7 +62,8 @@ class TeachOptions:
     """The lesson: intended ``poses`` ((x, y, z) m, (roll, pitch, yaw) rad, the first the start),
     or a ``waypoints`` file (YAML/CSV, :mod:`.waypoints`; its position_mm and rpy_deg are the
     poses, its other fields are not taught), the hand's move time and pause per pose (s), the
-    control rate (Hz), the gravity ``mounting``, the replay's hold at the end (s)."""
+    control rate (Hz), the gravity ``mounting``, the plant's motor ``friction`` (None: none; the
+    taught run and the replay), the replay's hold at the end (s)."""
 
     poses: tuple = DEFAULT_LESSON
     waypoints: str | None = None
@@ -70,6 +71,7 @@ class TeachOptions:
     pause_s: float = 0.7
     rate_hz: float = 1000.0
     mounting: str = "upright"
+    friction: object = None  # simulation.plant.Friction or None
     hold_s: float = 0.3
     hand: HandOptions = HandOptions()
     controller: ControllerOptions = ControllerOptions()
@@ -216,7 +218,7 @@ def teach(robot: Robot, options: TeachOptions = TeachOptions(), progress: bool =
     dt = 1.0 / options.rate_hz
     copts = replace(options.controller, mounting=options.mounting)
     q0 = configuration_from_pose(robot, P[0], R[0], np.full(3, math.pi / 2))
-    plant = PinocchioPlant(robot, dt=dt, mounting=options.mounting)
+    plant = PinocchioPlant(robot, dt=dt, mounting=options.mounting, friction=options.friction)
     plant.reset(q0)
     ctrl = CollaborativeController(robot, dt, P[0], R[0], copts)
     ctrl.reset(plant.encoders())
@@ -256,7 +258,7 @@ def replay(robot: Robot, result: TeachResult, progress: bool = False) -> TeachRe
     o = result.options
     plan = plan_path(robot, result.recorded, PlanOptions(rate_hz=o.rate_hz, hold_s=o.hold_s, mounting=o.mounting))
     result.plan = plan
-    result.replay = simulate_plan(robot, plan, o.controller, mounting=o.mounting, progress=progress)
+    result.replay = simulate_plan(robot, plan, o.controller, mounting=o.mounting, progress=progress, friction=o.friction)
     return result
 
 
@@ -269,6 +271,8 @@ def summarise(r: TeachResult) -> dict:
     o = r.options
     s: dict = {"scenario": "teach", "params": r.params, "rate_hz": float(o.rate_hz), "move_s": float(o.move_s),
                "pause_s": float(o.pause_s), "mounting": o.mounting, "waypoints_file": o.waypoints,
+               "friction": None if o.friction is None else {"coulomb_nm": float(o.friction.coulomb),
+                                                            "viscous_nms": float(o.friction.viscous)},
                "n_taught_poses": P, "n_recorded_poses": len(rec), "all_poses_recorded": len(rec) == P,
                "n_mode_switches": r.switches,
                "teach_duration_s": float(o.duration_s(P + 1)), "record_t_s": [float(v) for v in r.record_t[1:]],
