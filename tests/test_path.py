@@ -344,7 +344,7 @@ def test_simulate_teach_command(cli, work):
     (work / "w.yaml").write_text("waypoints:\n  - {position_mm: [0, 0, 350]}\n"
                                  "  - {position_mm: [40, 0, 340], rpy_deg: [0, 0, 25], time_s: 3}\n")
     code, out, err = cli("simulate", "teach", "--waypoints", "w.yaml", "--rate-hz", "500", "--move-s", "0.5",
-                         "--pause-s", "0.4", "--hold-s", "0.1", "--coulomb-nm", "0.01", "--out", "o")
+                         "--pause-s", "0.4", "--hold-s", "0.1", "--coulomb-nm", "0.01", "--no-animation", "--out", "o")
     assert code == 0, err
     s = json.loads((work / "o" / "summary.json").read_text())
     assert offending_keys(s) == [] and s["friction"] == {"coulomb_nm": 0.01, "viscous_nms": 0.0}
@@ -396,7 +396,8 @@ def test_path_simulate_command(cli, work):
 def test_teach_reports_a_move_the_switch_does_not_see(cli, work):
     """A 20 mm move along x in 0.8 s: the hand deflects the robot in position control (about 8 mm
     under 16 N) without any motor reaching the switch's 0.1 rad/s, so guidance never starts: the
-    summary says no pose was recorded (errors null, no replay) and the command says so."""
+    summary says no pose was recorded (errors null, no replay) and the command says so; the
+    animation of the taught run is written."""
     (work / "w.yaml").write_text("waypoints:\n  - {position_mm: [0, 0, 350]}\n  - {position_mm: [20, 0, 350]}\n")
     code, out, err = cli("simulate", "teach", "--waypoints", "w.yaml", "--rate-hz", "500", "--pause-s", "0.4", "--out", "o")
     assert code == 0, err
@@ -404,6 +405,7 @@ def test_teach_reports_a_move_the_switch_does_not_see(cli, work):
     assert s["n_recorded_poses"] == 0 and s["all_poses_recorded"] is False and s["n_mode_switches"] == 0
     assert s["recorded_position_error_max_m"] is None and s["replay_position_error_max_m"] is None
     assert "NOT every pose: 0 pauses for 1 poses" in out and s["figures"] == ["teach.png"]
+    assert s["animation"] == "animation.html" and "meshcat" in (work / "o" / "animation.html").read_text()[:200000].lower()
 
 
 TEACH_FILES = {"one.yaml": "waypoints:\n  - {position_mm: [0, 0, 350]}\n",

@@ -73,6 +73,7 @@ def register(sub) -> None:
     t.add_argument("--hold-s", type=float, default=0.3, metavar="T", help="the replay holds the last pose this long, s (default 0.3)")
     t.add_argument("--mounting", choices=("upright", "inverted"), default="upright",
                    help="gravity direction: upright base, or hung from a gantry (Fig. 14)")
+    t.add_argument("--no-animation", action="store_true", help="skip the meshcat animation HTML of the taught run")
     t.add_argument("--out", required=True, metavar="DIR", help="output directory (replaced as a whole on success)")
     t.set_defaults(handler=run_teach)
 

@@ -70,7 +70,7 @@ def register(sub) -> None:
                    help="teach: the hand's pause at each pose, s, in [0.25, 10] (default 0.7)")
     p.add_argument("--hold-s", type=float, default=None, metavar="T",
                    help="teach: the replay holds the last pose this long, s, in [0, 10] (default 0.3)")
-    p.add_argument("--no-animation", action="store_true", help="skip the meshcat animation HTML (no animation in teach)")
+    p.add_argument("--no-animation", action="store_true", help="skip the meshcat animation HTML (teach: of the taught run)")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (replaced as a whole on success)")
     p.set_defaults(handler=run)
 
@@ -117,13 +117,14 @@ def run_teach(args) -> int:
     (:data:`sixplusthree.path.teach.TEACH`) with the flags checked in their units; returns the exit status."""
     from dataclasses import replace
 
-    from ..path.teach import TEACH, TeachOptions
+    from ..path.teach import TeachOptions
+    from ..view.replay import TEACH
 
     for dest, flag, why in TEACH_UNUSED:
         if getattr(args, dest, None):
             raise InputError(f"{flag}: not used by scenario 'teach' ({why})")
     o = TeachOptions(waypoints=getattr(args, "waypoints", None), mounting=getattr(args, "mounting", "upright"),
-                     rate_hz=args.rate_hz)
+                     rate_hz=args.rate_hz, animation=not args.no_animation)
     for dest in ("move_s", "pause_s", "hold_s"):
         v = getattr(args, dest, None)
         if v is not None:

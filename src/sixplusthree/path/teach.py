@@ -16,8 +16,9 @@ beta is the robot's. Reported: the recorded poses against the intended ones (pos
 orientation), and the replay's errors at the recorded poses (position, orientation, motor
 angles against the switch's position threshold) and along the whole path.
 
-:data:`TEACH` is the study (:mod:`sixplusthree.study` protocol) behind both ``simulate teach``
-and ``path teach``.
+:data:`TEACH` is the study (:mod:`sixplusthree.study` protocol); with the meshcat animation of the
+taught run it is :data:`sixplusthree.view.replay.TEACH`, the study of ``simulate teach`` and
+``path teach``.
 """
 
 from __future__ import annotations
@@ -63,7 +64,9 @@ class TeachOptions:
     or a ``waypoints`` file (YAML/CSV, :mod:`.waypoints`; its position_mm and rpy_deg are the
     poses, its other fields are not taught), the hand's move time and pause per pose (s), the
     control rate (Hz), the gravity ``mounting``, the plant's motor ``friction`` (None: none; the
-    taught run and the replay), the replay's hold at the end (s)."""
+    taught run and the replay), the replay's hold at the end (s), and whether the study with
+    the viewer (:data:`sixplusthree.view.replay.TEACH`) writes the meshcat ``animation`` of the
+    taught run (at ``animation_fps``)."""
 
     poses: tuple = DEFAULT_LESSON
     waypoints: str | None = None
@@ -73,6 +76,8 @@ class TeachOptions:
     mounting: str = "upright"
     friction: object = None  # simulation.plant.Friction or None
     hold_s: float = 0.3
+    animation: bool = True
+    animation_fps: float = 30.0
     hand: HandOptions = HandOptions()
     controller: ControllerOptions = ControllerOptions()
 
@@ -107,6 +112,9 @@ class TeachOptions:
                              f"{release:g} s of rest; give at least {release + 0.1:g} s)")
         if not (isinstance(self.hold_s, (int, float)) and math.isfinite(self.hold_s) and 0.0 <= self.hold_s <= 10.0):
             raise InputError(f"--hold-s {self.hold_s:g}: outside the allowed range [0, 10] s")
+        if not (isinstance(self.animation_fps, (int, float)) and math.isfinite(self.animation_fps)
+                and 1.0 <= self.animation_fps <= 120.0):
+            raise InputError(f"animation fps {self.animation_fps}: outside the allowed range [1, 120]")
         if self.mounting not in ("upright", "inverted"):
             raise InputError(f"--mounting {self.mounting!r}: allowed upright, inverted")
         P, R = self.intended()
@@ -182,6 +190,7 @@ class TeachResult:
     record_t: np.ndarray  # (R,) s, when the switch returned to position control (0 for the start)
     record_theta: np.ndarray  # (R, 9) rad, the motor angles (encoder) recorded
     teach: dict  # arrays of the taught run (run_loop)
+    q0: np.ndarray | None = None  # the tree configuration the taught run started from
     switches: int = 0  # mode switches of the taught run
     threshold_rad: float = 0.0  # the switch's position error threshold e_j
     plan: object = None
@@ -236,7 +245,7 @@ def teach(robot: Robot, options: TeachOptions = TeachOptions(), progress: bool =
         recorded.append(PathWaypoint(np.asarray(p), _rpy(Q), "beta", np.asarray(b), label="start" if i == 0 else f"taught {i}"))
         thetas.append(th)
         times.append(float(arrays["t"][k]))
-    return TeachResult(robot.params.name, options, P, R, recorded, np.array(times), np.array(thetas), arrays,
+    return TeachResult(robot.params.name, options, P, R, recorded, np.array(times), np.array(thetas), arrays, q0,
                        int(ctrl.switch.switches), float(np.max(copts.thresholds.position_error_rad)))
 
 
@@ -403,13 +412,12 @@ def write(r: TeachResult, out: OutputSet) -> None:
     of the taught run and of the replay (``teach_timeseries.csv``, ``replay_timeseries.csv``: the
     columns of the ``simulate`` scenarios, :func:`~sixplusthree.control.study.timeseries_columns`),
     the figures and ``report.md`` through the output set."""
-    from ..control.scenarios import ScenarioResult
     from ..control.study import timeseries_columns
     from ..io import csv_table
     from .waypoints import waypoints_yaml
 
     out.write("waypoints.yaml", waypoints_yaml(r.recorded).encode())
-    out.write("teach_timeseries.csv", csv_table(timeseries_columns(ScenarioResult(name="teach", **r.teach))))
+    out.write("teach_timeseries.csv", csv_table(timeseries_columns(taught_run(r))))
     if r.replay is not None:
         out.write("replay_timeseries.csv", csv_table(timeseries_columns(r.replay)))
     for name, data in r.figures.items():
@@ -417,5 +425,14 @@ def write(r: TeachResult, out: OutputSet) -> None:
     out.write("report.md", report_markdown(r.summary()).encode())
 
 
-#: the teach-and-replay study of ``simulate teach`` and ``path teach``
+def taught_run(r: TeachResult):
+    """The taught run as a :class:`~sixplusthree.control.scenarios.ScenarioResult` (its time
+    series, the start configuration), for the scenarios' CSV columns and the animation."""
+    from ..control.scenarios import ScenarioResult
+
+    return ScenarioResult(name="teach", q0=r.q0, **r.teach)
+
+
+#: the teach-and-replay study without its animation (see :data:`sixplusthree.view.replay.TEACH`,
+#: the study of ``simulate teach`` and ``path teach``)
 TEACH = Study("path.teach", "Teach and replay (Sec. X-B, X-C, Video-2)", TeachOptions, compute, write)

@@ -4,6 +4,8 @@
 angles and returns a self-contained meshcat HTML animation. :data:`SCENARIO` is the study of the
 ``simulate`` command and of the report: :data:`sixplusthree.control.study.SCENARIO` plus, when
 ``ScenarioOptions.animation``, ``animation.html`` (and the summary key ``animation``).
+:data:`TEACH` is the same for the teach-and-replay study (:data:`sixplusthree.path.teach.TEACH`):
+the animation of the taught run.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from ..control import study as control_study
 from ..control.study import ScenarioRun, ScenarioStudyOptions
+from ..path import teach
 from ..simulation.plant import ClosedAssembly
 from ..study import Study
 
@@ -72,3 +75,38 @@ def write(result: AnimatedRun, out: OutputSet) -> None:
 
 #: the scenario study of the ``simulate`` command and of the report
 SCENARIO = Study("control.scenario", "Closed-loop scenario (Sec. X-XI)", ScenarioStudyOptions, compute, write)
+
+
+@dataclass
+class AnimatedLesson:
+    """A teach-and-replay run (:class:`~sixplusthree.path.teach.TeachResult`) and, when asked for,
+    the animation of its taught run (HTML text)."""
+
+    lesson: teach.TeachResult
+    html: str | None = None
+
+    def summary(self) -> dict:
+        """The lesson's summary, with ``animation`` naming the HTML file when there is one."""
+        s = self.lesson.summary()
+        if self.html is not None:
+            s["animation"] = "animation.html"
+        return s
+
+
+def compute_teach(robot: Robot, options: teach.TeachOptions, progress: bool = False) -> AnimatedLesson:
+    """The teach-and-replay study's compute, then the animation of the taught run when
+    ``options.animation``."""
+    r = teach.compute(robot, options, progress)
+    html = animation_html(robot, teach.taught_run(r), options.animation_fps) if options.animation else None
+    return AnimatedLesson(r, html)
+
+
+def write_teach(result: AnimatedLesson, out: OutputSet) -> None:
+    """The teach-and-replay study's files and ``animation.html``."""
+    teach.write(result.lesson, out)
+    if result.html is not None:
+        out.write("animation.html", result.html)
+
+
+#: the teach-and-replay study of ``simulate teach`` and ``path teach``
+TEACH = Study("path.teach", "Teach and replay (Sec. X-B, X-C, Video-2)", teach.TeachOptions, compute_teach, write_teach)
