@@ -435,4 +435,4 @@ def taught_run(r: TeachResult):
 
 #: the teach-and-replay study without its animation (see :data:`sixplusthree.view.replay.TEACH`,
 #: the study of ``simulate teach`` and ``path teach``)
-TEACH = Study("path.teach", "Teach and replay (Sec. X-B, X-C, Video-2)", TeachOptions, compute, write)
+TEACH = Study("path.teach_without_animation", "Teach and replay (Sec. X-B, X-C, Video-2)", TeachOptions, compute, write)
