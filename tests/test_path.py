@@ -455,3 +455,19 @@ def test_unreachable_sample_fails_at_ik(robot_proto, checker, tmp_path):
     assert f["value"] > robot_proto.params.limits.s2_s7_angle[1]
     assert res.margins["ik"][first_bad] < 0 and np.all(res.margins["ik"][:first_bad] > 0)
     assert np.all(np.isinf(res.margins["collision"][~plan.ik.ok]))
+
+
+def test_the_module_docstring_example_is_a_valid_waypoint_file(tmp_path, robot_proto):
+    """The YAML example of the waypoint module's docstring reads on the prototype (with its
+    gripper): three waypoints, the second at 1.5 s, the third labelled."""
+    import textwrap
+
+    import sixplusthree.path.waypoints as mod
+
+    doc = mod.__doc__
+    block = doc.split("YAML (``.yaml`` / ``.yml``)::", 1)[1].split("\n\n")[1]
+    f = tmp_path / "example.yaml"
+    f.write_text(textwrap.dedent(block) + "\n")
+    wps = read_waypoints(f, robot_proto.params)
+    assert len(wps) == 3
+    assert wps[1].time_s == pytest.approx(1.5) and wps[2].label == "place"

@@ -3,9 +3,9 @@
 YAML (``.yaml`` / ``.yml``)::
 
     waypoints:
-      - {position_mm: [0, 0, 300], rpy_deg: [0, 0, 0], beta_deg: [90, 90, 90]}
+      - {position_mm: [0, 0, 300], rpy_deg: [0, 0, 0], gripper_mm: [12.5, 12.5]}
       - {position_mm: [60, 0, 320], rpy_deg: [0, 10, 0], gripper_mm: [20, 20], time_s: 1.5}
-      - {position_mm: [0, 40, 300], beta: free, label: place}
+      - {position_mm: [0, 40, 300], rpy_deg: [0, 0, 30], gripper_mm: [5, 5], label: place}
 
 CSV (``.csv``), one waypoint per row, header names = the same fields with one column per
 component: ``x_mm, y_mm, z_mm, roll_deg, pitch_deg, yaw_deg`` (required), then optionally
@@ -18,8 +18,9 @@ Fields of a waypoint (SI inside, the file in the paper's units):
 ``rpy_deg``      roll, pitch, yaw, Q = Rz(yaw) Ry(pitch) Rx(roll), deg (default 0 0 0);
 the redundancy, at most one of: ``beta_deg`` [b1, b2, b3] (deg, within the set's
 ``redundancy.beta_limits``), ``gripper_mm`` [delta_1, delta_3] (finger openings of eq. 40,
-sets with a gripper), ``beta: free`` (the path chooses beta, :mod:`.redundancy`); none: the
-set's ``redundancy.beta``;
+sets with a gripper), ``beta: free`` (the path chooses beta, :mod:`.redundancy`; on every
+waypoint or none); none: the set's ``redundancy.beta``. Beta angles and gripper openings are not
+mixed in one path;
 ``time_s``       the time (s from the start) at which the waypoint is reached, increasing;
 the first waypoint is at 0. Absent: the time law chooses (:mod:`.timing`);
 ``label``        a name for reports.
