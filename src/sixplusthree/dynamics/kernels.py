@@ -529,7 +529,7 @@ def terms_acceleration(Ma, cb, tau, G, Jp, w):
 def reflected_from_actuated(G, Ma, Jp, red_v):
     """Lambda (6, 6) with beta held from the actuated terms: with K = [G[red_v]; Jp G] (9, 9) and
     Y = K^-1 [0; I_6] (9, 6), the twist map is H = G Y and Lambda = H^T M H = Y^T M_a Y
-    (symmetrised); :func:`reflected_beta_held` without the nv x nv solve."""
+    (symmetrised): the beta-held Lambda of :func:`.reflected.lambda_from_terms` without its nv x nv solve."""
     nv, na = G.shape
     nb = red_v.shape[0]
     K = np.zeros((na, na))
