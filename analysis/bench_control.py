@@ -72,6 +72,16 @@ def main() -> None:
         ctrl.cycle(c)
         times[k] = (perf() - t0) * 1e-3
     guidance = _stats(times)
+    # the same cycles timed by this thread's CPU clock: a wait for the core (the p99 of the wall
+    # clock on a loaded machine) is not in it; each reading costs about a microsecond more
+    ctrl.reset(counts[0])
+    cpu_clock = time.thread_time_ns
+    for k in range(args.cycles):
+        c = counts[k % n_rec]
+        t0 = cpu_clock()
+        ctrl.cycle(c)
+        times[k] = (cpu_clock() - t0) * 1e-3
+    guidance_cpu = _stats(times)
 
     # position-control cycle (eq. 43) along a trajectory
     p0 = REFERENCE_POSITION
@@ -131,6 +141,7 @@ def main() -> None:
     load = os.getloadavg()
     print(f"{'what':58s} {'median us':>10s} {'p99 us':>10s}")
     print(f"{'collaborative cycle (Algorithm 1, guidance)':58s} {guidance['median_us']:10.1f} {guidance['p99_us']:10.1f}")
+    print(f"{'  the same, CPU time of the thread':58s} {guidance_cpu['median_us']:10.1f} {guidance_cpu['p99_us']:10.1f}")
     print(f"{'position-control cycle (eq. 43)':58s} {position['median_us']:10.1f} {position['p99_us']:10.1f}")
     for k, v in parts.items():
         print(f"{'  ' + k:58s} {v['median_us']:10.1f} {v['p99_us']:10.1f}")
@@ -139,7 +150,8 @@ def main() -> None:
     print(f"real-time factor of the simulator: {step['real_time_factor']:.3f} (1 = real time); "
           f"reference route {step_ref['real_time_factor']:.3f}")
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
-    res = {"params": args.params, "collaborative_cycle": guidance, "position_cycle": position,
+    res = {"params": args.params, "collaborative_cycle": guidance, "collaborative_cycle_cpu": guidance_cpu,
+           "position_cycle": position,
            "parts": parts, "simulator_step": step, "simulator_step_reference_route": step_ref, "loadavg": load}
     if args.baseline:
         base = baseline_figures(args)
