@@ -101,6 +101,10 @@ def measure(robot: Robot, repeat: int = 5, n_batch: int = 10000, seed: int = 0) 
         "us/call", len(qs))
     row("reflected inertia at the platform", 1e6 * per_call(lambda q: reflected_inertia(robot, data, q),
                                                                     [(q,) for q in qs], repeat), "us/call", len(qs))
+    td = np.linspace(-1.0, 1.0, 9)
+    row("exact model with theta' and the reflected inertia after it (ActuatedDynamics, the controller's pair)",
+        1e6 * per_call(lambda q: (ex.evaluate(q, td), ex.reflected_inertia(q)), [(q,) for q in qs], repeat),
+        "us/call", len(qs))
 
     return {
         "timings": rows,
