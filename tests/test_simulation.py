@@ -199,3 +199,32 @@ def test_assembly_failure_is_reported_on_both_routes(robot_proto):
         with pytest.raises(AssemblyError):
             for s in np.linspace(0.0, 1.0, 6)[1:]:
                 asm.update(q0[robot_proto.actuated_q] + s * (bad - q0[robot_proto.actuated_q]), check=False)
+
+
+def test_compiled_plant_equals_the_numpy_fallback_with_friction(robot_proto, monkeypatch):
+    """The plant built where numba is missing (ActuatedDynamics on its numpy route, the torques
+    through numpy) gives the compiled plant's trajectory to 1e-12 with friction and a wrench (0.3 s)."""
+    from sixplusthree.dynamics import kernels
+    from sixplusthree.dynamics.exact import ActuatedDynamics
+    from sixplusthree.simulation.plant import Friction
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    r = robot_proto
+    q0 = _q_ref(r)
+    th0 = q0[r.actuated_q]
+    g0 = ActuatedDynamics(r).evaluate(q0, np.zeros(9)).g
+    out = {}
+    for numba in (True, False):
+        monkeypatch.setattr(kernels, "HAVE_NUMBA", numba)
+        pl = PinocchioPlant(r, friction=Friction(viscous=0.01, coulomb=0.02))
+        assert (pl._stage_dyn is not None) == numba and pl.dyn.route == ("compiled" if numba else "numpy")
+        pl.reset(q0, 0.05 * np.sin(np.arange(9)))
+        rows = []
+        for k in range(600):
+            tau = g0 + 30.0 * (th0 - pl.theta()) - 0.5 * pl.theta_dot() + 0.3 * np.sin(np.arange(9) + 0.01 * k)
+            pl.step(tau, np.array([1.0, 0.0, 2.0, 0.0, 0.1, 0.0]))
+            rows.append(np.concatenate([pl.theta(), pl.theta_dot(), pl.platform_twist(), [pl.kinetic_energy()]]))
+        out[numba] = np.array(rows)
+    assert np.abs(out[True][:, :9] - th0).max() > 1e-2  # it moved
+    assert np.abs(out[True] - out[False]).max() < 1e-12
