@@ -262,6 +262,20 @@ def test_paper_lookup_and_verdicts():
     assert rows["gough_stewart"]["reason"] == "no study computes this"
 
 
+def test_about_a_figure_is_graded_within_fifteen_percent_with_its_reason():
+    """102 rad/s^2 is 30 % below the paper's "about 145": it differs, and the cell says by how much."""
+    from sixplusthree.report.paper import verdict_text
+
+    acc = {k: 500.0 for k in ("+rx", "-rx", "+ry", "-ry", "+rz", "-rz", "+z", "-z")} | {"+x": 9.7, "-x": 11.0, "+y": 10.5, "-y": 12.0}
+    summary = {"dynamics": {"table": {"status": "ok", "summary": {"reference_max_acceleration_continuous_torque": acc}}}}
+    acc.update({"-ry": 102.0, "+z": 28.0})
+    rows = {r["id"]: r for r in compare(summary, "prototype")}
+    assert verdict_text(rows["acc_ang"]) == "differs (30% below 145; within 15% agrees)"
+    assert verdict_text(rows["acc_xy"]) == "agrees (3% below 10; within 15% agrees)"
+    assert verdict_text(rows["acc_z"]) == "agrees (12% above 25; within 15% agrees)"
+    assert verdict_text(rows["moving_motors"]) == "-"
+
+
 @pytest.mark.cli
 def test_bad_options_fail_in_one_line_before_any_work(tmp_path):
     f = tmp_path / "file"

@@ -8,7 +8,7 @@ says whether ours agrees: ``(">", 135)``, ``("<", 6)``, ``("~", 11.2, 0.05)`` (r
 tolerance), ``("in", 30, 150, 0.5)`` (an interval, absolute tolerance), ``("=", 16384)``.
 A claim whose stage did not run or failed reads "not computed", with the reason; a claim whose
 ``requires`` is false in this run (say, a z stroke the tiny mode does not drive) reads "not run in this
-mode". Only ``result`` claims about the report's own parameter set are graded: a claim about the
+mode". A graded row's ``grade`` says why (``30% below 145; within 15% agrees``). Only ``result`` claims about the report's own parameter set are graded: a claim about the
 other set is listed with our value, not graded; ``model`` rows (our reflected inertias) and
 ``context`` rows (figures of other robots, from the literature) are never graded.
 """
@@ -50,6 +50,10 @@ class Claim:
 def _deg(v):
     return [math.degrees(x) for x in v] if isinstance(v, (list, tuple)) else math.degrees(v)
 
+
+# "about X" of a figure read from a video (Sec. XII): within 15 % of X. A 30 % band graded 102 rad/s^2 as
+# agreeing with "about 145"; 15 % keeps the rounding of a spoken figure and no more.
+ABOUT = 0.15
 
 _ACC_NOTE = ("reference pose, continuous motor torque, gravity included, the smaller of the two senses "
              "(peak-torque figures in the dynamics section)")
@@ -144,15 +148,15 @@ CLAIMS: tuple[Claim, ...] = (
           derive=lambda v: f"x {v['x']:.3f}, y {v['y']:.3f}, z {v['z']:.3f}", fmt="{}", kind="model"),
     Claim("acc_z", "largest vertical acceleration", "about 25 m/s^2", "Sec. XII (Video 1)", "prototype",
           ("dynamics.table.reference_max_acceleration_continuous_torque",), "m/s^2",
-          derive=lambda a: min(a["+z"], a["-z"]), fmt="{:.1f}", check=("~", P["acceleration_vertical_m_s2"], 0.3), paper_value=P["acceleration_vertical_m_s2"], note=_ACC_NOTE),
+          derive=lambda a: min(a["+z"], a["-z"]), fmt="{:.1f}", check=("~", P["acceleration_vertical_m_s2"], ABOUT), paper_value=P["acceleration_vertical_m_s2"], note=_ACC_NOTE),
     Claim("acc_xy", "largest horizontal acceleration", "about 10 m/s^2", "Sec. XII (Video 1)", "prototype",
           ("dynamics.table.reference_max_acceleration_continuous_torque",), "m/s^2",
-          derive=lambda a: min(a["+x"], a["-x"], a["+y"], a["-y"]), fmt="{:.1f}", check=("~", P["acceleration_horizontal_m_s2"], 0.3), paper_value=P["acceleration_horizontal_m_s2"],
+          derive=lambda a: min(a["+x"], a["-x"], a["+y"], a["-y"]), fmt="{:.1f}", check=("~", P["acceleration_horizontal_m_s2"], ABOUT), paper_value=P["acceleration_horizontal_m_s2"],
           note=_ACC_NOTE),
     Claim("acc_ang", "largest angular acceleration", "about 145 rad/s^2", "Sec. XII (Video 1)", "prototype",
           ("dynamics.table.reference_max_acceleration_continuous_torque",), "rad/s^2",
           derive=lambda a: min(a[k] for k in ("+rx", "-rx", "+ry", "-ry", "+rz", "-rz")), fmt="{:.0f}",
-          check=("~", P["acceleration_angular_rad_s2"], 0.3), paper_value=P["acceleration_angular_rad_s2"], note=_ACC_NOTE),
+          check=("~", P["acceleration_angular_rad_s2"], ABOUT), paper_value=P["acceleration_angular_rad_s2"], note=_ACC_NOTE),
     # ----------------------------------------------------------------- control, Sec. X-XI
     Claim("force_xy", "largest user force, x and y oscillations", "less than 6 N", "Sec. XI, Fig. 17", "prototype",
           ("control.interaction.stroke_peak_force_n",), "N", derive=lambda f: max(f["x"], f["y"]), fmt="{:.2f}",
@@ -216,23 +220,26 @@ def lookup(summary: dict, path: str):
     return node, None
 
 
-def _verdict(check, v) -> str:
+def _verdict(check, v) -> tuple[str, str]:
+    """(verdict, its reason) of value ``v`` under ``check``; ("", "") when nothing is graded."""
     if check is None or not isinstance(v, (int, float)):
-        return ""
-    op = check[0]
-    if op == ">":
-        return "agrees" if v > check[1] else "differs"
-    if op == "<":
-        return "agrees" if v < check[1] else "differs"
+        return "", ""
+    op, ref = check[0], check[1]
+    if op in (">", "<", ">="):
+        ok = v > ref if op == ">" else v < ref if op == "<" else v >= ref
+        word = {">": "above", "<": "below", ">=": "at least"}[op]
+        return ("agrees" if ok else "differs"), f"{'' if ok else 'not '}{word} {ref:g}"
     if op == "=":
-        return "agrees" if v == check[1] else "differs"
-    if op == ">=":
-        return "agrees" if v >= check[1] else "differs"
+        return ("agrees", "equal") if v == ref else ("differs", f"not equal to {ref:g}")
     if op == "~":
-        return "agrees" if abs(v - check[1]) <= check[2] * abs(check[1]) else "differs"
+        dev = (v - ref) / abs(ref)
+        side = "above" if dev > 0 else "below"
+        ok = abs(v - ref) <= check[2] * abs(ref)
+        return ("agrees" if ok else "differs"), f"{abs(dev):.0%} {side} {ref:g}; within {check[2]:.0%} agrees"
     if op == "in":
-        return "agrees" if check[1] - check[3] <= v <= check[2] + check[3] else "differs"
-    return ""
+        ok = ref - check[3] <= v <= check[2] + check[3]
+        return ("agrees" if ok else "differs"), f"{'inside' if ok else 'outside'} [{ref:g}, {check[2]:g}] +- {check[3]:g}"
+    return "", ""
 
 
 def compare(summary: dict, params_name: str, claims=CLAIMS) -> list[dict]:
@@ -251,7 +258,7 @@ def compare(summary: dict, params_name: str, claims=CLAIMS) -> list[dict]:
         row = {
             "id": c.id, "quantity": c.quantity, "paper": c.paper, "paper_value": c.paper_value, "where": c.where,
             "paper_robot": c.robot, "kind": c.kind, "unit": c.unit, "path": " or ".join(c.paths), "note": c.note,
-            "this_report_robot": params_name,
+            "this_report_robot": params_name, "grade": "",
         }
         missing = [r for r in c.requires if lookup(summary, r)[0] is not True] if reason is None else []
         if missing:
@@ -267,14 +274,22 @@ def compare(summary: dict, params_name: str, claims=CLAIMS) -> list[dict]:
                 row.update({"ours": None, "ours_text": NOT_COMPUTED, "reason": f"value {value!r}: {exc}", "verdict": ""})
                 rows.append(row)
                 continue
-            verdict = _verdict(c.check, shown)
+            verdict, grade = _verdict(c.check, shown)
             if c.check and c.check[0] == "box" and isinstance(value, list):
-                verdict = "agrees" if abs(value[0] - c.check[1]) <= c.check[3] and abs(value[1] - c.check[2]) <= c.check[3] else "differs"
+                ok = abs(value[0] - c.check[1]) <= c.check[3] and abs(value[1] - c.check[2]) <= c.check[3]
+                verdict, grade = ("agrees" if ok else "differs"), f"each end within {c.check[3]:g} of ({c.check[1]:g}, {c.check[2]:g})"
             if c.kind in ("model", "context", "input"):  # shown, never graded: an input agrees by construction
-                verdict = ""
+                verdict, grade = "", ""
             elif verdict and c.robot not in ("-", params_name):
-                verdict = f"not graded: a claim about the {c.robot} set"
+                verdict, grade = f"not graded: a claim about the {c.robot} set", ""
             row.update({"ours": shown if isinstance(shown, (int, float, str)) else str(shown), "ours_text": text,
-                        "reason": "", "verdict": verdict})
+                        "reason": "", "verdict": verdict, "grade": grade})
         rows.append(row)
     return rows
+
+
+def verdict_text(row: dict) -> str:
+    """The verdict cell of a row: the verdict with its reason (``differs (30% below 145; within 15% agrees)``), "-"
+    for a row not graded."""
+    v = row.get("verdict") or "-"
+    return f"{v} ({row['grade']})" if row.get("grade") and v in ("agrees", "differs") else v

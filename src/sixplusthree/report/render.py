@@ -15,6 +15,8 @@ import html
 import re
 from pathlib import Path
 
+from .paper import verdict_text
+
 FIGURE_SUFFIXES = (".png", ".svg", ".jpg", ".jpeg", ".gif")
 DATA_SUFFIXES = (".csv", ".npz", ".npy", ".json", ".yaml", ".yml", ".xml", ".urdf")
 _MIME = {".png": "image/png", ".svg": "image/svg+xml", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".gif": "image/gif"}
@@ -166,7 +168,7 @@ def paper_table_markdown(rows: list[dict]) -> str:
         if r["ours"] is None:
             ours += f" ({r['reason']})" if r.get("reason") else ""
         note = r["note"]
-        table.append([r["quantity"], r["paper"], r["where"], r["paper_robot"], r["kind"], ours, r["verdict"] or "-",
+        table.append([r["quantity"], r["paper"], r["where"], r["paper_robot"], r["kind"], ours, verdict_text(r),
                       note or ""])
     out += _md_table(["quantity", "paper", "where", "paper's robot", "kind", "ours", "verdict", "note"], table)
     return "\n".join(out) + "\n"
