@@ -20,6 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from sixplusthree.model.loading import load_robot
@@ -55,9 +56,9 @@ def workspace_rows(step_deg: float, only: list[str] | None) -> None:
             robot = load_robot(variant(Path(d), "paper_workspace", body, plate))
             t = time.perf_counter()
             s = ori.compute(robot, ori.OrientationalOptions(step_deg=step_deg, jobs=1)).summary()
-            iv = s["torsion_interval_deg"]
-            print(f"| {name} | {len(robot.collision_model.collisionPairs)} | {s['torsion_span_deg']:.0f} deg | "
-                  f"[{iv[0]:.0f}, {iv[1]:.0f}] | {s['zero_torsion_max_tilt_deg']:.0f} / {s['zero_torsion_min_tilt_deg']:.0f} deg | "
+            iv = np.degrees(s["torsion_interval_rad"])
+            print(f"| {name} | {len(robot.collision_model.collisionPairs)} | {np.degrees(s['torsion_span_rad']):.0f} deg | "
+                  f"[{iv[0]:.0f}, {iv[1]:.0f}] | {np.degrees(s['zero_torsion_max_tilt_rad']):.0f} / {np.degrees(s['zero_torsion_min_tilt_rad']):.0f} deg | "
                   f"{time.perf_counter() - t:.0f} s |", flush=True)
 
 
@@ -70,9 +71,9 @@ def rotation_rows(step_deg: float) -> None:
     for label, kw in (("ignored", {"ignore_collisions": True}), ("URDF cylinders", {}),
                       ("full model", {"collision_model": "full"})):
         s = largest_axis_rotations(robot, AxisRotationOptions(step_deg=step_deg, **kw))
-        cells = [f"{s[a]['min_deg']:.0f} .. {s[a]['max_deg']:.0f} ({s[a]['stopped_by'][0]}, {s[a]['stopped_by'][1]})"
+        cells = [f"{np.degrees(s[a]['min_rad']):.0f} .. {np.degrees(s[a]['max_rad']):.0f} ({s[a]['stopped_by'][0]}, {s[a]['stopped_by'][1]})"
                  for a in "xyz"]
-        print(f"| {label} | " + " | ".join(cells) + f" | {s['smallest_symmetric_reach_deg']:.0f} deg |")
+        print(f"| {label} | " + " | ".join(cells) + f" | {np.degrees(s['smallest_symmetric_reach_rad']):.0f} deg |")
 
 
 def main() -> None:

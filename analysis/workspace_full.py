@@ -106,7 +106,7 @@ def main() -> None:
         dt = time.perf_counter() - t0
         log[name] = {"wall_s": dt, "load_before": load0, "load_after": os.getloadavg(), "evaluations": s["evaluations"]}
         write_atomic(log_path, json_bytes(log))
-        keys = ("h_max_m", "volume_m3", "torsion_span_deg", "zero_torsion_max_tilt_deg", "zero_torsion_min_tilt_deg")
+        keys = ("h_max_m", "volume_m3", "torsion_span_rad", "zero_torsion_max_tilt_rad", "zero_torsion_min_tilt_rad")
         print(name, f"{dt:.1f} s", {k: s[k] for k in keys if k in s}, flush=True)
 
 

@@ -17,5 +17,5 @@ for d in sorted(p for p in root.iterdir() if (p / "summary.json").exists()):
         print(head, f"h_max {s['h_max_m']} m, h_start {s['h_start_m']}, volume {s['volume_m3'] * 1e3:.2f} dm3, max area {s['max_area_m2'] * 1e4:.0f} cm2,"
               f" convex {s['convex_layers']}/{s['convex_layers'] + s['nonconvex_layers']} {s['convex_heights_m']}, res {s['resolution']}, stops {s['stopped_by']}")
     else:
-        print(head, f"torsion span {s['torsion_span_deg']:.0f} {s['torsion_interval_deg']}, zero-torsion tilt min {s['zero_torsion_min_tilt_deg']} max {s['zero_torsion_max_tilt_deg']},"
+        print(head, f"torsion span {s['torsion_span_rad']:.3f} rad {s['torsion_interval_rad']}, zero-torsion tilt min {s['zero_torsion_min_tilt_rad']} max {s['zero_torsion_max_tilt_rad']} rad,"
               f" best section {s.get('best_torsion_section')}, res {s['resolution']}, stops {s['stopped_by']}")

@@ -137,8 +137,8 @@ def test_axis_rotations_of_the_prototype(robot_proto):
         R = axis_rotation(k, np.array([0.3]))[0]
         w = pin.log3(R)
         np.testing.assert_allclose(w, 0.3 * np.eye(3)[k], atol=1e-12)  # a right-handed turn about the axis
-        for key, sense in (("min_deg", -1), ("max_deg", 1)):
-            ang = s[a][key]
+        for key, sense in (("min_rad", -1), ("max_rad", 1)):
+            ang = np.degrees(s[a][key])
             rpy = np.zeros(3)
             rpy[k] = np.radians(ang)
             assert chk.check_poses(p, pin.rpy.rpyToMatrix(rpy)[None], beta).ok[0]

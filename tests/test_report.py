@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import re
 import subprocess
 import sys
@@ -251,7 +252,7 @@ def test_paper_lookup_and_verdicts():
     summary = {"model": {"description": {"status": "ok", "summary": {"moving_mass_kg": 12.5, "counterweight_mass_kg": 2.8}}},
                "workspace": {"orientational": {"status": "failed", "error": "boom", "summary": {}}}}
     assert lookup(summary, "model.description.moving_mass_kg") == (12.5, None)
-    v, why = lookup(summary, "workspace.orientational.torsion_span_deg")
+    v, why = lookup(summary, "workspace.orientational.torsion_span_rad")
     assert v is None and "failed: boom" in why
     v, why = lookup(summary, "dynamics.table.x")
     assert v is None and "not run" in why
@@ -323,10 +324,10 @@ def test_verdicts_only_on_what_the_run_computed_for_its_own_set():
              "displacement_amplitude_m": {"x": 0.15, "y": 0.0, "z": 0.0}, "peak_acceleration_m_s2": {"x": 13.0, "y": 0.1, "z": 0.1},
              "reflected_mass_kg": {"x": 0.59, "y": 0.59, "z": 0.3}, "reflected_mass_beta_free_kg": {"x": 0.39, "y": 0.4, "z": 0.28}}
     summary = {"control": {"interaction": {"status": "ok", "summary": inter}},
-               "workspace": {"orientational": {"status": "ok", "summary": {"torsion_span_deg": 221.0}},
-                             "counterpart": {"status": "ok", "summary": {"max_tilt_any_deg": 41.0}},
-                             "axis_rotations": {"status": "ok", "summary": {"with_collisions": {"smallest_symmetric_reach_deg": 57.0},
-                                                                          "no_collisions": {"smallest_symmetric_reach_deg": 57.0}}}}}
+               "workspace": {"orientational": {"status": "ok", "summary": {"torsion_span_rad": math.radians(221.0)}},
+                             "counterpart": {"status": "ok", "summary": {"max_tilt_any_rad": math.radians(41.0)}},
+                             "axis_rotations": {"status": "ok", "summary": {"with_collisions": {"smallest_symmetric_reach_rad": math.radians(57.0)},
+                                                                          "no_collisions": {"smallest_symmetric_reach_rad": math.radians(57.0)}}}}}
     rows = {r["id"]: r for r in compare(summary, "prototype")}
     for cid in ("force_z", "perceived_z_sim", "amplitude_z", "acc_user_z", "force_xy", "perceived_xy_sim"):
         assert rows[cid]["ours_text"] == NOT_RUN and rows[cid]["verdict"] == "", cid

@@ -5,6 +5,7 @@ that give the same metrics as the single library functions, record invalid desig
 from __future__ import annotations
 
 import json
+import math
 import os
 import socket
 import subprocess
@@ -190,8 +191,8 @@ def test_workspace_and_dynamics_metrics_equal_the_single_commands(cluster_client
         t = json.loads((tmp_path / f"t{k}" / "summary.json").read_text())
         o = json.loads((tmp_path / f"o{k}" / "summary.json").read_text())
         assert d["metrics"]["workspace_volume"] == t["volume_m3"] and t["volume_m3"] > 0
-        assert d["metrics"]["min_tilt"] == o["zero_torsion_min_tilt_deg"]
-        assert d["metrics"]["torsion_span"] == o["torsion_span_deg"]
+        assert d["metrics"]["min_tilt"] == math.degrees(o["zero_torsion_min_tilt_rad"])
+        assert d["metrics"]["torsion_span"] == math.degrees(o["torsion_span_rad"])
         robot = load_robot(load_parameters(f, warn=False))
         p = ik_grid(RES.torque_step_mm * 1e-3)
         beta = np.array(robot.params.redundancy.beta)

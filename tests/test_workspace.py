@@ -113,7 +113,7 @@ def test_workspaces_keep_the_120_degree_symmetry_and_collisions_shrink_them(robo
         assert np.mean(r.last == np.roll(r.last, 12, axis=1)) > 0.99
     assert np.all(oc.last <= of.last) and np.any(oc.last < of.last)
     s = oc.summary()
-    assert s["torsion_span_deg"] <= of.summary()["torsion_span_deg"]
+    assert s["torsion_span_rad"] <= of.summary()["torsion_span_rad"]
 
 
 def test_summary_keys_and_cli(tmp_path, robot_paper):
@@ -131,8 +131,8 @@ def test_summary_keys_and_cli(tmp_path, robot_paper):
     assert main(["workspace", "orientational", "--params", "paper_workspace", "--step-deg", "30", "--jobs", "1",
                  "--ignore-collisions", "--out", str(out)]) == 0
     s = json.loads((out / "summary.json").read_text())
-    for k in ("torsion_span_deg", "torsion_interval_deg", "zero_torsion_max_tilt_deg", "zero_torsion_min_tilt_deg",
-              "tilt_by_azimuth_deg", "stopped_by", "resolution", "collision_model", "ignore_collisions"):
+    for k in ("torsion_span_rad", "torsion_interval_rad", "zero_torsion_max_tilt_rad", "zero_torsion_min_tilt_rad",
+              "tilt_by_azimuth", "stopped_by", "resolution", "collision_model", "ignore_collisions"):
         assert k in s
     bad = tmp_path / "bad"
     assert main(["workspace", "translational", "--step-mm", "0", "--out", str(bad)]) == 2
@@ -171,9 +171,9 @@ def test_counterpart_orientational_workspace_stops_at_its_type_II_singularities(
 
     cp = compute(robot_paper, OrientationalOptions(step_deg=15, counterpart=True, jobs=1)).summary()
     red = compute(robot_paper, OrientationalOptions(step_deg=15, jobs=1)).summary()
-    assert cp["zero_torsion_max_tilt_deg"] is None and cp["torsion_span_deg"] == 0.0
+    assert cp["zero_torsion_max_tilt_rad"] is None and cp["torsion_span_rad"] == 0.0
     assert cp["stopped_by"].get("type_II", 0) > sum(cp["stopped_by"].values()) / 2
-    assert 0.0 < cp["max_tilt_any_deg"] < red["zero_torsion_max_tilt_deg"]
+    assert 0.0 < cp["max_tilt_any_rad"] < red["zero_torsion_max_tilt_rad"]
     assert "type_II" not in red["stopped_by"]
 
 

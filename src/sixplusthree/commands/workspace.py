@@ -6,6 +6,7 @@ Thin layer: parse the options and run the studies of :mod:`sixplusthree.workspac
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -13,6 +14,11 @@ import numpy as np
 from ..errors import ParameterError
 from ..validation import in_range, position_mm
 from .common import add_params_argument, check_beta, finite, run_study_command
+
+
+def _deg(v: float | None) -> str:
+    """An angle of a summary (rad, or None where the section is infeasible) in whole degrees."""
+    return "n/a" if v is None else f"{math.degrees(v):.0f}"
 
 if TYPE_CHECKING:
     from ..model.loading import Robot
@@ -109,7 +115,7 @@ def run_orientational(args) -> int:
     if args.counterpart and args.beta_deg is not None:
         raise ParameterError("the counterpart has no beta: --counterpart excludes --beta-deg")
     run_study_command(args, COUNTERPART if args.counterpart else ORIENTATIONAL, opts, adjust=_beta_option(args),
-                      message=lambda s: (f"orientational workspace: torsion span {s['torsion_span_deg']:.0f} deg, "
-                                         f"zero-torsion tilt {s['zero_torsion_min_tilt_deg']}.."
-                                         f"{s['zero_torsion_max_tilt_deg']} deg -> {args.out}"))
+                      message=lambda s: (f"orientational workspace: torsion span {math.degrees(s['torsion_span_rad']):.0f} deg, "
+                                         f"zero-torsion tilt {_deg(s['zero_torsion_min_tilt_rad'])}.."
+                                         f"{_deg(s['zero_torsion_max_tilt_rad'])} deg -> {args.out}"))
     return 0

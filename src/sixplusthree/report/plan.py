@@ -10,6 +10,7 @@ MJCF export (the file pair of ``sixplusthree export mjcf``, named after the para
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from .. import io
@@ -61,10 +62,10 @@ def run_axis_rotations(ctx: StageContext, out: Path, opts: dict) -> dict:
              "", "| collisions | about x (deg) | about y (deg) | about z (deg) | smallest +- reach |", "|---|---|---|---|---|"]
     for k in cases:
         r = s[k]
-        cells = [f"{r[a]['min_deg']:.0f} .. {r[a]['max_deg']:.0f} ({', '.join(r[a]['stopped_by'])})"
-                 if r[a]["min_deg"] is not None else "infeasible at Q = I" for a in "xyz"]
-        reach = r["smallest_symmetric_reach_deg"]
-        lines.append(f"| {k.replace('_', ' ')} | " + " | ".join(cells) + f" | {'n/a' if reach is None else f'{reach:.0f} deg'} |")
+        cells = [f"{math.degrees(r[a]['min_rad']):.0f} .. {math.degrees(r[a]['max_rad']):.0f} ({', '.join(r[a]['stopped_by'])})"
+                 if r[a]["min_rad"] is not None else "infeasible at Q = I" for a in "xyz"]
+        reach = r["smallest_symmetric_reach_rad"]
+        lines.append(f"| {k.replace('_', ' ')} | " + " | ".join(cells) + f" | {'n/a' if reach is None else f'{math.degrees(reach):.0f} deg'} |")
     lines.append("")
     return _write_summary_and_report(out, s, "Rotations about the base axes (Sec. IX)", lines)
 

@@ -338,20 +338,21 @@ def type_one_rays(ctx: DesignContext, res: Resolution) -> float:
 
 
 @register("min_tilt", unit="deg", goal="max", requires=("sixplusthree.workspace.orientational",),
-          description="worst-direction largest tilt at zero torsion, p = (0, 0, 350) mm (zero_torsion_min_tilt_deg, Fig. 5)")
+          description="worst-direction largest tilt at zero torsion, p = (0, 0, 350) mm (zero_torsion_min_tilt_rad in deg, Fig. 5)")
 def min_tilt(ctx: DesignContext, res: Resolution) -> float:
     """Worst-azimuth largest tilt at zero torsion (deg, Fig. 5)."""
-    v = _orientational(ctx, res)["zero_torsion_min_tilt_deg"]
+    v = _orientational(ctx, res)["zero_torsion_min_tilt_rad"]
+    v = None if v is None else math.degrees(v)
     if v is None:
         raise ValueError("the zero-torsion section is infeasible at the reference position")
     return v
 
 
 @register("torsion_span", unit="deg", goal="max", requires=("sixplusthree.workspace.orientational",),
-          description="span of reachable torsion at p = (0, 0, 350) mm (torsion_span_deg, Fig. 4; paper 220 deg)")
+          description="span of reachable torsion at p = (0, 0, 350) mm (torsion_span_rad in deg, Fig. 4; paper 220 deg)")
 def torsion_span(ctx: DesignContext, res: Resolution) -> float:
     """Torsion span at the reference position (deg, Fig. 4)."""
-    return _orientational(ctx, res)["torsion_span_deg"]
+    return math.degrees(_orientational(ctx, res)["torsion_span_rad"])
 
 
 # --------------------------------------------------------------- metrics of the dynamics study

@@ -56,7 +56,7 @@ def axis_rotation(axis: int, a: np.ndarray) -> np.ndarray:
 
 
 def largest_axis_rotations(robot: Robot, options: AxisRotationOptions = AxisRotationOptions(), checker=None) -> dict:
-    """{x, y, z: {"min_deg", "max_deg", "stopped_by": [neg, pos]}} plus the options used; the
+    """{x, y, z: {"min_rad", "max_rad", "stopped_by": [neg, pos]}} plus the options used (SI); the
     reach in each sense about each base axis (see the module doc)."""
     options.validate()
     if checker is None:
@@ -73,7 +73,7 @@ def largest_axis_rotations(robot: Robot, options: AxisRotationOptions = AxisRota
         ok = np.asarray(res.ok, dtype=bool)
         i0 = n  # the index of angle 0
         if not ok[i0]:
-            out[name] = {"min_deg": None, "max_deg": None, "stopped_by": [str(res.failed[i0])] * 2}
+            out[name] = {"min_rad": None, "max_rad": None, "stopped_by": [str(res.failed[i0])] * 2}
             continue
         hi = i0
         while hi + 1 < angles.size and ok[hi + 1]:
@@ -83,12 +83,12 @@ def largest_axis_rotations(robot: Robot, options: AxisRotationOptions = AxisRota
             lo -= 1
         stop_lo = str(res.failed[lo - 1]) if lo > 0 else "range"
         stop_hi = str(res.failed[hi + 1]) if hi + 1 < angles.size else "range"
-        out[name] = {"min_deg": float(np.degrees(angles[lo])), "max_deg": float(np.degrees(angles[hi])),
+        out[name] = {"min_rad": float(angles[lo]), "max_rad": float(angles[hi]),
                      "stopped_by": [stop_lo, stop_hi]}
-    reach = [min(-out[a]["min_deg"], out[a]["max_deg"]) for a in AXES if out[a]["min_deg"] is not None]
-    out["smallest_symmetric_reach_deg"] = float(min(reach)) if len(reach) == 3 else None
+    reach = [min(-out[a]["min_rad"], out[a]["max_rad"]) for a in AXES if out[a]["min_rad"] is not None]
+    out["smallest_symmetric_reach_rad"] = float(min(reach)) if len(reach) == 3 else None
     out["position_m"] = [float(v) for v in options.position_m]
-    out["step_deg"] = float(options.step_deg)
+    out["step_rad"] = float(step)
     out["collision_model"] = options.collision_model
     out["ignore_collisions"] = bool(options.ignore_collisions)
     return out

@@ -122,8 +122,8 @@ class OrientationalResult:
         return (self.sigma[i0] - lo * self.step, self.sigma[i0] + hi * self.step)
 
     def summary(self) -> dict:
-        """The torsion span and interval (deg), the largest tilts at zero torsion by azimuth (deg), the best torsion
-        section, the limits that stopped the rays, the resolution and the march's counts."""
+        """The torsion span and interval (rad), the largest tilts at zero torsion by azimuth (rad), the best torsion
+        section, the limits that stopped the rays (counts), the resolution and the march's counts."""
         iv = self.torsion_interval()
         i0 = int(np.argmin(np.abs(self.sigma)))
         zt = self.max_tilt[i0]
@@ -135,24 +135,24 @@ class OrientationalResult:
         kb = int(np.argmax(worst))
         best = None
         if worst[kb] >= 0:
-            best = {"torsion_deg": float(np.degrees(self.sigma[kb])), "max_tilt_deg": float(np.degrees(self.max_tilt[kb].max())),
-                    "min_tilt_deg": float(np.degrees(worst[kb]))}
+            best = {"torsion_rad": float(self.sigma[kb]), "max_tilt_rad": float(self.max_tilt[kb].max()),
+                    "min_tilt_rad": float(worst[kb])}
         zero_counts = Counter(self.stopped_by[i0].tolist())
         return {
             "position_m": [float(x) for x in self.options.position_m],
-            "torsion_span_deg": float(np.degrees(iv[1] - iv[0])) if iv else 0.0,
-            "torsion_interval_deg": [float(np.degrees(iv[0])), float(np.degrees(iv[1]))] if iv else None,
-            "zero_torsion_max_tilt_deg": float(np.degrees(zt.max())) if ok0 else None,
-            "zero_torsion_min_tilt_deg": float(np.degrees(zt.min())) if ok0 else None,
-            "zero_torsion_best_azimuth_deg": float(np.degrees(self.phi[int(np.argmax(zt))])) if ok0 else None,
-            "zero_torsion_worst_azimuth_deg": float(np.degrees(self.phi[int(np.argmin(zt))])) if ok0 else None,
-            "tilt_by_azimuth_deg": [{"azimuth_deg": float(np.degrees(a)), "max_tilt_deg": float(np.degrees(t)) if t >= 0 else None}
-                                    for a, t in zip(self.phi, zt)],
+            "torsion_span_rad": float(iv[1] - iv[0]) if iv else 0.0,
+            "torsion_interval_rad": [float(iv[0]), float(iv[1])] if iv else None,
+            "zero_torsion_max_tilt_rad": float(zt.max()) if ok0 else None,
+            "zero_torsion_min_tilt_rad": float(zt.min()) if ok0 else None,
+            "zero_torsion_best_azimuth_rad": float(self.phi[int(np.argmax(zt))]) if ok0 else None,
+            "zero_torsion_worst_azimuth_rad": float(self.phi[int(np.argmin(zt))]) if ok0 else None,
+            "tilt_by_azimuth": [{"azimuth_rad": float(a), "max_tilt_rad": float(t) if t >= 0 else None}
+                                for a, t in zip(self.phi, zt)],
             "zero_torsion_stopped_by": dict(sorted(zero_counts.items())),
             "best_torsion_section": best,
-            "max_tilt_any_deg": float(np.degrees(self.max_tilt.max())) if (self.last >= 0).any() else None,
+            "max_tilt_any_rad": float(self.max_tilt.max()) if (self.last >= 0).any() else None,
             "stopped_by": dict(sorted(counts.items())),
-            "resolution": {"step_deg": float(np.degrees(self.step))},
+            "resolution": {"step_rad": float(self.step)},
             "beta_rad": [float(b) for b in self.beta] if not (self.options.optimise_beta or self.options.counterpart) else None,
             "optimise_beta": self.options.optimise_beta,
             "counterpart": self.options.counterpart,

@@ -31,6 +31,21 @@ def _fmt(v, unit="", digits=1) -> str:
     return "n/a" if v is None else f"{v:.{digits}f}{unit}"
 
 
+def _deg(v, digits=0) -> str:
+    """An angle of a summary (rad, or None) in deg for the text."""
+    return _fmt(None if v is None else float(np.degrees(v)), " deg", digits)
+
+
+def _counts(c: dict) -> str:
+    """A block of counts as text: ``ik 216, collision 12`` (largest first)."""
+    return ", ".join(f"{k} {v}" for k, v in sorted(c.items(), key=lambda kv: -kv[1])) or "none"
+
+
+def _heights(runs: list[list[float]]) -> str:
+    """Runs of heights (m) as text in mm: ``0-150 mm, 200 mm``."""
+    return ", ".join(f"{a * 1e3:.0f}-{b * 1e3:.0f} mm" if b > a else f"{a * 1e3:.0f} mm" for a, b in runs) or "none"
+
+
 # ----------------------------------------------------------------------------- translational
 def translational_csv(res: tra.TranslationalResult) -> bytes:
     """``rays.csv``: one row per (layer h_m, direction theta_c_deg): dp_max_m (-1 where the centre
@@ -55,7 +70,7 @@ def translational_report(params_name: str, s: dict, figs: list[str]) -> str:
         f"Parameter set `{params_name}`, Q = I, "
         + ("beta chosen per pose (redundancy used)" if s["optimise_beta"] else f"beta = {', '.join(f'{np.degrees(b):.1f}' for b in s['beta_rad'])} deg")
         + f"; collisions: {'ignored' if s['ignore_collisions'] else 'model ' + s['collision_model'] + ', platform bodies ' + s.get('platform_model', '')}. "
-        f"Resolution: h step {r['step_m'] * 1e3:g} mm, d_p step {r['dp_step_m'] * 1e3:g} mm, theta_c step {r['step_deg']:g} deg; "
+        f"Resolution: h step {r['step_m'] * 1e3:g} mm, d_p step {r['dp_step_m'] * 1e3:g} mm, theta_c step {np.degrees(r['step_rad']):g} deg; "
         f"{'refined (exact) march' if s['refined_march'] else 'plain march'}, {s['evaluations']} poses evaluated in {s['wall_time_s']:.1f} s.",
         "",
         "| quantity | ours | paper |",
@@ -66,7 +81,7 @@ def translational_report(params_name: str, s: dict, figs: list[str]) -> str:
         f"| largest layer area | {s['max_area_m2'] * 1e4:.0f} cm^2 | not stated |",
         f"| convex layers (tolerance {s['convex_tolerance_m'] * 1e3:g} mm) | {s['convex_layers']} of {s['convex_layers'] + s['nonconvex_layers']} | convex for alpha = 180 deg |",
         "",
-        f"Convex heights (m): {s['convex_heights_m']}. Rays stopped by: {s['stopped_by']}.",
+        f"Convex heights: {_heights(s['convex_heights_m'])}. Rays stopped by (rays per limit): {_counts(s['stopped_by'])}.",
         "",
     ]
     lines += [f"![{f}]({f})" for f in figs]
@@ -102,27 +117,30 @@ def orientational_report(params_name: str, s: dict, figs: list[str]) -> str:
     """``report.md`` of the orientational study: its table against the paper (Sec. VII-B), deg."""
     what = "non-redundant counterpart" if s["counterpart"] else ("beta chosen per pose" if s["optimise_beta"] else
                                                                  f"beta = {', '.join(f'{np.degrees(b):.1f}' for b in s['beta_rad'])} deg")
+    iv = s["torsion_interval_rad"]
+    interval = f" (from {np.degrees(iv[0]):.0f} to {np.degrees(iv[1]):.0f} deg)" if iv else ""
     lines = [
         "## Orientational workspace (paper Section VII-B, Figs. 4-5)",
         "",
         f"Parameter set `{params_name}`, p = ({', '.join(f'{x * 1e3:g}' for x in s['position_m'])}) mm, {what}; collisions: "
         f"{'ignored' if s['ignore_collisions'] else 'model ' + s['collision_model'] + ', platform bodies ' + s.get('platform_model', '')}. Tilt-and-torsion Q = Rz(phi) Ry(theta) Rz(sigma - phi), "
-        f"step {s['resolution']['step_deg']:g} deg in sigma, phi and theta; {s['evaluations']} poses evaluated in {s['wall_time_s']:.1f} s."
+        f"step {np.degrees(s['resolution']['step_rad']):g} deg in sigma, phi and theta; {s['evaluations']} poses evaluated in {s['wall_time_s']:.1f} s."
         + (f" Type II stop: sign change or |closeness| < {s['counterpart_threshold']}." if s["counterpart"] else ""),
         "",
         "| quantity | ours | paper |",
         "|---|---|---|",
-        f"| torsion span at zero tilt | {_fmt(s['torsion_span_deg'], ' deg', 0)} {s['torsion_interval_deg']} | about 220 deg |",
-        f"| largest tilt, best azimuth, zero torsion | {_fmt(s['zero_torsion_max_tilt_deg'], ' deg', 0)} | more than 135 deg |",
-        f"| largest tilt, worst azimuth, zero torsion | {_fmt(s['zero_torsion_min_tilt_deg'], ' deg', 0)} | much larger than 90 deg |",
+        f"| torsion span at zero tilt | {_deg(s['torsion_span_rad'])}{interval} | about 220 deg |",
+        f"| largest tilt, best azimuth, zero torsion | {_deg(s['zero_torsion_max_tilt_rad'])} | more than 135 deg |",
+        f"| largest tilt, worst azimuth, zero torsion | {_deg(s['zero_torsion_min_tilt_rad'])} | much larger than 90 deg |",
     ]
     b = s.get("best_torsion_section")
     if b:
-        lines.append(f"| best torsion section (sigma = {b['torsion_deg']:.0f} deg): tilt worst / best azimuth | "
-                     f"{b['min_tilt_deg']:.0f} / {b['max_tilt_deg']:.0f} deg | |")
+        lines.append(f"| best torsion section (sigma = {np.degrees(b['torsion_rad']):.0f} deg): tilt worst / best azimuth | "
+                     f"{np.degrees(b['min_tilt_rad']):.0f} / {np.degrees(b['max_tilt_rad']):.0f} deg | |")
     if s["counterpart"]:
         lines.append("| counterpart's tilt | rows above | about 40 deg ([16]); Gough-Stewart about 45 deg |")
-    lines += ["", f"Rays stopped by: {s['stopped_by']}; at zero torsion: {s['zero_torsion_stopped_by']}.", ""]
+    lines += ["", f"Rays stopped by (rays per limit): {_counts(s['stopped_by'])}; at zero torsion: "
+              f"{_counts(s['zero_torsion_stopped_by'])}.", ""]
     lines += [f"![{f}]({f})" for f in figs]
     lines.append("")
     return "\n".join(lines)

@@ -165,7 +165,7 @@ class TranslationalResult:
             "convex_heights_m": _ranges(convex_h, step_h),
             "convex_tolerance_m": CONVEX_TOL_STEPS * self.options.dp_step,
             "stopped_by": dict(sorted(total.items())),
-            "resolution": {"step_m": step_h, "dp_step_m": self.options.dp_step, "step_deg": self.options.step_deg},
+            "resolution": {"step_m": step_h, "dp_step_m": self.options.dp_step, "step_rad": float(np.radians(self.options.step_deg))},
             "beta_rad": [float(b) for b in self.beta] if not self.options.optimise_beta else None,
             "optimise_beta": self.options.optimise_beta,
             "collision_model": self.options.collision_model,
