@@ -18,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 from tqdm import tqdm
 
 from sixplusthree.geometry import RobotGeometry
@@ -48,9 +49,9 @@ def main() -> None:
         s = result.summary()
         LOCUS.write(result, o)
         t1 = time.perf_counter()
-        lo, hi = s["free_box_deg"]
-        print(f"largest symmetric free box: ({lo:.9f}, {hi:.9f}) deg, half-width {s['free_box_half_width_deg']:.9f} deg "
-              f"(grid {s['free_box_half_width_grid_deg']:.6f}), {args.box_samples} samples per axis, {t1 - t0:.1f} s")
+        lo, hi = np.degrees(s["free_box_rad"])
+        print(f"largest symmetric free box: ({lo:.9f}, {hi:.9f}) deg, half-width {np.degrees(s['free_box_half_width_rad']):.9f} deg "
+              f"(grid {np.degrees(s['free_box_half_width_grid_rad']):.6f}), {args.box_samples} samples per axis, {t1 - t0:.1f} s")
         ic = s["inside_check"]
         print(f"  inside check ({ic['grid_per_axis']}^3 grid, box {ic['box_deg']} deg): min measure "
               f"{ic['min_measure']:.3e}, sign constant: {ic['sign_constant']}")

@@ -13,6 +13,7 @@ prints the summary numbers.
 from __future__ import annotations
 
 import argparse
+import math
 import tempfile
 import time
 from pathlib import Path
@@ -53,10 +54,10 @@ def main() -> None:
         nr = s["nonredundant"]
         ft = nr["first_singular_tilt_at_reference_torsion"]
         print(f"  non-redundant: det J_nr at Q = I {nr.get('measure_at_identity'):.2e} (singular: {nr.get('singular_at_identity')}); "
-              f"opposite sign to the reference (torsion {nr['reference']['torsion_deg']:.0f} deg) {nr['opposite_sign_fraction']:.3f}; "
+              f"opposite sign to the reference (torsion {math.degrees(nr['reference']['torsion_rad']):.0f} deg) {nr['opposite_sign_fraction']:.3f}; "
               f"next to a sign change {nr['singular_fraction_sign_change']:.3f}; |measure| < 0.01: "
               f"{nr['below_threshold_fraction']['0.01']:.3f}; first singular tilt at the reference torsion "
-              f"{ft['min_deg']:.1f} ... {ft['max_deg']:.1f} deg; redundant det J (beta 90) min {nr['redundant_beta90_det_J_min']:.4f}")
+              f"{math.degrees(ft['min_rad']):.1f} ... {math.degrees(ft['max_rad']):.1f} deg; redundant det J (beta 90) min {nr['redundant_beta90_det_J_min']:.4f}")
     print(f"written to {args.out}")
 
 

@@ -83,7 +83,7 @@ def test_summary_has_every_top_level_key_and_every_stage(tiny):
         assert s[sec][name]["status"] == "ok", s[sec][name].get("error")
     m = s["model"]["description"]["summary"]
     assert (m["nq"], m["nv"], m["constraint_rank"], m["mobility"]) == (25, 24, 15, 9)
-    assert s["singularity"]["locus"]["summary"]["free_box_deg"] == pytest.approx([30.0, 150.0], abs=1e-6)
+    assert s["singularity"]["locus"]["summary"]["free_box_rad"] == pytest.approx(np.radians([30.0, 150.0]), abs=1e-8)
     assert len(s["paper_comparison"]) == len(CLAIMS)
 
 

@@ -81,7 +81,7 @@ def test_locus_writes_files_and_summary(cli, tmp_path):
     for name in ("locus.png", "locus_slices.png", "locus_points.csv", "locus_grid.npz", "report.md", "summary.json"):
         assert (out / name).stat().st_size > 0
     s = json.loads((out / "summary.json").read_text())
-    lo, hi = s["free_box_deg"]
+    lo, hi = np.degrees(s["free_box_rad"])
     assert 0 < lo < 90 < hi < 180 and lo + hi == pytest.approx(180.0)
     assert s["touching"] and s["closed_box_singular_edges"]
     assert s["pose_independence"]["max_deviation_from_formula"] < 1e-12

@@ -99,12 +99,12 @@ def test_box_agrees_with_eq39_and_touches_the_mixed_edges(box):
     singular = [e for e in edges if e["singular_along_whole_edge"]]
     assert len(singular) == 6
     for e in singular:
-        vals = sorted(round(v) for v in e["fixed_deg"].values())
+        vals = sorted(round(math.degrees(v)) for v in e["fixed_rad"].values())
         assert vals == [30, 150]
     for e in edges:
         if e not in singular:
             assert e["max_measure"] > 0.1
-    sing_c = [tuple(round(v) for v in c["beta_deg"]) for c in corners if c["singular"]]
+    sing_c = [tuple(round(math.degrees(v)) for v in c["beta_rad"]) for c in corners if c["singular"]]
     assert len(sing_c) == 6 and (30, 30, 150) in sing_c
     assert (30, 30, 30) not in sing_c and (150, 150, 150) not in sing_c
     # the touching sets found by the search are those edges

@@ -36,7 +36,8 @@ def test_design_condition_both_sets(name):
     assert res["l4_bound_bisection_m"] == pytest.approx(res["l4_bound_m"], abs=1e-10)
     assert res["satisfied"] is True and res["margin_m"] > 0.04
     # the critical line is parallel to a side (normal along a leg azimuth, mod 60 deg)
-    assert min(abs(res["critical_line_normal_deg"] % 60.0), 60.0 - res["critical_line_normal_deg"] % 60.0) < 1e-6
+    psi = math.degrees(res["critical_line_normal_rad"])
+    assert min(abs(psi % 60.0), 60.0 - psi % 60.0) < 1e-6
 
 
 def test_irregular_triangle_bound_is_half_the_smallest_height():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 
 import numpy as np
@@ -49,9 +50,9 @@ def test_locus_study_files_summary_and_report(locus_run):
     out, s = locus_run
     _check_contract(out, s)
     assert sorted(s["files"]) == _names(out) and (out / OUTPUT_MARKER).is_file()
-    assert s["params"] == "prototype" and s["grid_n"] == 11 and "largest_grid_box_deg" not in s
+    assert s["params"] == "prototype" and s["grid_n"] == 11 and "largest_grid_box_rad" not in s
     report = (out / "report.md").read_text()
-    assert "(30, 150) deg" in report and f"{s['free_box_deg'][0]:.6f}" in report
+    assert "(30, 150) deg" in report and f"{math.degrees(s['free_box_rad'][0]):.6f}" in report
 
 
 @pytest.mark.slow

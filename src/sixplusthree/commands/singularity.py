@@ -9,6 +9,8 @@ staging directory of :class:`sixplusthree.io.OutputSet` (an error or Ctrl-C leav
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..geometry import REFERENCE_POSITION, RobotGeometry
@@ -142,7 +144,7 @@ def run_locus(args) -> int:
     # the study's check first (argparse has checked the ranges: the rule for --box-cells 1..5)
     options = LocusOptions(args.grid, args.box_samples, args.box_cells, args.poses)
     s = run_study_command(args, LOCUS, options)
-    lo, hi = s["free_box_deg"]
+    lo, hi = (math.degrees(v) for v in s["free_box_rad"])
     print(f"largest symmetric free box: ({lo:.6f}, {hi:.6f}) deg per axis (open); touching: {len(s['touching'])} groups; "
           f"written to {args.out}")
     return 0

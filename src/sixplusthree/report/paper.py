@@ -83,8 +83,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("eq35", "set-one design bound on l4 (eq. 35)", "l4 < 3/4 R_p", "Sec. IV-A, eq. (35)", "paper_workspace",
           ("singularity.eq35.l4_bound_over_R_p",), "R_p", fmt="{:.6f}", check=("~", P["l4_bound_over_R_p"], 1e-4), paper_value=P["l4_bound_over_R_p"]),
     Claim("free_box", "singularity-free box of the redundant angles (eq. 39)", "30 deg < beta_i < 150 deg",
-          "Sec. VIII, Fig. 7, eq. (39)", "paper_workspace", ("singularity.locus.free_box_deg",), "deg",
-          fmt="{}", derive=lambda v: f"({v[0]:.3f}, {v[1]:.3f})", check=("box", P["free_box_low_deg"], P["free_box_high_deg"], 1e-3),
+          "Sec. VIII, Fig. 7, eq. (39)", "paper_workspace", ("singularity.locus.free_box_rad",), "deg",
+          fmt="{}", derive=lambda v: f"({math.degrees(v[0]):.3f}, {math.degrees(v[1]):.3f})", check=("box", P["free_box_low_deg"], P["free_box_high_deg"], 1e-3),
           paper_value=[P["free_box_low_deg"], P["free_box_high_deg"]]),
     Claim("singularity_free", "type II singularities in the workspace maps", "none (singularity-free)",
           "Sec. VII-A", "paper_workspace", ("singularity.maps.maps",), "points",
@@ -275,8 +275,9 @@ def compare(summary: dict, params_name: str, claims=CLAIMS) -> list[dict]:
                 rows.append(row)
                 continue
             verdict, grade = _verdict(c.check, shown)
-            if c.check and c.check[0] == "box" and isinstance(value, list):
-                ok = abs(value[0] - c.check[1]) <= c.check[3] and abs(value[1] - c.check[2]) <= c.check[3]
+            if c.check and c.check[0] == "box" and isinstance(value, list):  # value in rad, the check in deg
+                lo, hi = _deg(value)
+                ok = abs(lo - c.check[1]) <= c.check[3] and abs(hi - c.check[2]) <= c.check[3]
                 verdict, grade = ("agrees" if ok else "differs"), f"each end within {c.check[3]:g} of ({c.check[1]:g}, {c.check[2]:g})"
             if c.kind in ("model", "context", "input"):  # shown, never graded: an input agrees by construction
                 verdict, grade = "", ""

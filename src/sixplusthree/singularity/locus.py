@@ -216,7 +216,7 @@ def box_edges_and_corners(low: float, high: float, n: int = 181, phi=LEG_AZIMUTH
                 B[:, fixed[1]] = lo_hi[b]
                 m = set_two_from_beta(B, phi=phi)
                 edges.append({
-                    "fixed_deg": {f"beta{fixed[0] + 1}": math.degrees(lo_hi[a]), f"beta{fixed[1] + 1}": math.degrees(lo_hi[b])},
+                    "fixed_rad": {f"beta{fixed[0] + 1}": float(lo_hi[a]), f"beta{fixed[1] + 1}": float(lo_hi[b])},
                     "free": f"beta{free + 1}",
                     "max_measure": float(m.max()),
                     "min_measure": float(m.min()),
@@ -225,7 +225,7 @@ def box_edges_and_corners(low: float, high: float, n: int = 181, phi=LEG_AZIMUTH
     for c in range(8):
         beta = np.array([lo_hi[(c >> 2) & 1], lo_hi[(c >> 1) & 1], lo_hi[c & 1]])
         m = float(set_two_from_beta(beta, phi=phi))
-        corners.append({"beta_deg": np.degrees(beta).tolist(), "measure": m, "singular": bool(m < tol)})
+        corners.append({"beta_rad": beta.tolist(), "measure": m, "singular": bool(m < tol)})
     return edges, corners
 
 
@@ -418,38 +418,38 @@ class LocusResult:
     phi: np.ndarray = field(default_factory=lambda: LEG_AZIMUTHS.copy())
 
     def summary(self) -> dict:
-        """JSON-ready headline numbers (degrees where named *_deg), written as summary.json."""
+        """JSON-ready headline numbers (SI: angles in rad, measures unitless), written as summary.json."""
         b = self.box
         edges, corners = box_edges_and_corners(b.low, b.high, phi=self.phi)
         out = {
-            "free_box_deg": [math.degrees(b.low), math.degrees(b.high)],
+            "free_box_rad": [float(b.low), float(b.high)],
             "free_box_open": True,
-            "free_box_half_width_deg": math.degrees(b.half_width),
-            "free_box_half_width_grid_deg": math.degrees(b.grid_half_width),
+            "free_box_half_width_rad": float(b.half_width),
+            "free_box_half_width_grid_rad": float(b.grid_half_width),
             "free_box_samples_per_axis": b.n_grid,
             "touching": [
                 {
                     "description": t.label(),
                     "at_bounds": {f"beta{k + 1}": v for k, v in sorted(t.bounds.items())},
-                    "free_range_deg": {f"beta{k + 1}": list(v) for k, v in sorted(t.free.items())},
+                    "free_range_rad": {f"beta{k + 1}": [math.radians(x) for x in v] for k, v in sorted(t.free.items())},
                     "n_samples": t.count,
                 }
                 for t in b.touch_sets
             ],
-            "touching_points_deg": np.degrees(b.touching_points[:: max(1, len(b.touching_points) // 24)]).round(6).tolist(),
+            "touching_points_rad": b.touching_points[:: max(1, len(b.touching_points) // 24)].round(8).tolist(),
             "n_touching_points": int(len(b.touching_points)),
             "max_measure_at_touching_points": b.closed_box_min_measure,
             "closed_box_edges": edges,
-            "closed_box_singular_edges": [e["fixed_deg"] | {"free": e["free"]} for e in edges if e["singular_along_whole_edge"]],
+            "closed_box_singular_edges": [e["fixed_rad"] | {"free": e["free"]} for e in edges if e["singular_along_whole_edge"]],
             "closed_box_corners": corners,
-            "closed_box_singular_corners_deg": [c["beta_deg"] for c in corners if c["singular"]],
+            "closed_box_singular_corners_rad": [c["beta_rad"] for c in corners if c["singular"]],
             "inside_check": {
-                "box_deg": [math.degrees(b.low) + b.shrink_deg, math.degrees(b.high) - b.shrink_deg],
+                "box_rad": [b.low + math.radians(b.shrink_deg), b.high - math.radians(b.shrink_deg)],
                 "grid_per_axis": b.check_n,
                 "min_measure": b.inside_min_measure,
                 "sign_constant": b.inside_sign_constant,
             },
-            "paper_box_deg": [30.0, 150.0],
+            "paper_box_rad": [math.radians(30.0), math.radians(150.0)],
             "agrees_with_paper_eq39": bool(abs(math.degrees(b.low) - 30.0) < 1e-6 and abs(math.degrees(b.high) - 150.0) < 1e-6),
             "pose_independence": self.independence,
             "grid_n": self.n_grid,
@@ -457,10 +457,10 @@ class LocusResult:
         }
         if self.grid_box is not None:
             gb = self.grid_box
-            out["largest_grid_box_deg"] = gb.bounds_deg.tolist()
-            out["largest_grid_box_ties_deg"] = [t.tolist() for t in gb.ties]
-            out["largest_grid_box_cell_deg"] = gb.cell_deg
-            out["largest_grid_box_volume_deg3"] = gb.volume_deg3
+            out["largest_grid_box_rad"] = np.radians(gb.bounds_deg).tolist()
+            out["largest_grid_box_ties_rad"] = [np.radians(t).tolist() for t in gb.ties]
+            out["largest_grid_box_cell_rad"] = math.radians(gb.cell_deg)
+            out["largest_grid_box_volume_rad3"] = gb.volume_deg3 * math.radians(1.0) ** 3
         return out
 
 

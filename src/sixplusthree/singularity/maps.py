@@ -98,13 +98,13 @@ class MapResult:
 
     def summary(self, tolerance: float = DEFAULT_TOLERANCE) -> dict:
         """JSON-ready numbers of a map: reachable count, per-measure min/max over the reachable
-        points (and where the min is, in mm/deg), the smallest measure overall, how often each
+        points (and where the min is, on the grid's axes: m and rad), the smallest measure overall, how often each
         singularity type is the nearest, and the number of points closer than ``tolerance``."""
         reach = self.reachable
         n_reach = int(reach.sum())
         out = {
             "kind": self.kind,
-            "beta_deg": np.degrees(self.beta).tolist(),
+            "beta_rad": np.asarray(self.beta, dtype=float).tolist(),
             "branch": list(self.branch),
             "grid_shape": list(self.shape),
             "axes": list(self.axes),
@@ -216,13 +216,7 @@ def orientational_map(geom: RobotGeometry, beta, position=REFERENCE_POSITION, az
 # --------------------------------------------------------------------------- summaries, rows
 def _point(m: MapResult, flat_index: int) -> dict:
     idx = np.unravel_index(flat_index, m.shape)
-    out = {}
-    for (name, axis), i in zip(m.axes.items(), idx):
-        if name.endswith("_rad"):
-            out[name[:-4] + "_deg"] = math.degrees(float(axis[i]))
-        elif name.endswith("_m"):
-            out[name[:-2] + "_mm"] = 1000.0 * float(axis[i])
-    return out
+    return {name: float(axis[i]) for (name, axis), i in zip(m.axes.items(), idx)}  # the axes' names: x_m, tilt_rad, ...
 
 
 def csv_rows(m: MapResult, digits: int = 9) -> tuple[list[str], list[list[str]]]:

@@ -124,7 +124,7 @@ class NonRedundantMap:
         col = m[:, 0, t0]  # tilt 0: Q = Rz(sigma), independent of the azimuth
         k_ref = int(np.argmax(np.abs(col.filled(0.0))))
         ref = float(col[k_ref])
-        out["reference"] = {"torsion_deg": math.degrees(tors[k_ref]), "tilt_deg": math.degrees(tl[t0]), "measure": ref}
+        out["reference"] = {"torsion_rad": float(tors[k_ref]), "tilt_rad": float(tl[t0]), "measure": ref}
         out["measure_vs_torsion_at_tilt0"] = {f"{math.degrees(t):.6g}": (None if np.ma.is_masked(v) else float(v))
                                               for t, v in zip(tors, col)}
         vals = m.compressed()
@@ -138,12 +138,13 @@ class NonRedundantMap:
         })
         ft = first_singular_tilt(self, k_ref)
         out["first_singular_tilt_at_reference_torsion"] = {
-            "torsion_deg": math.degrees(tors[k_ref]),
-            "min_deg": math.degrees(float(ft.min())) if ft.count() else None,
-            "max_deg": math.degrees(float(ft.max())) if ft.count() else None,
+            "torsion_rad": float(tors[k_ref]),
+            "min_rad": float(ft.min()) if ft.count() else None,
+            "max_rad": float(ft.max()) if ft.count() else None,
             "azimuths_with_crossing": int(ft.count()),
             "n_azimuths": int(ft.size),
-            "per_azimuth_deg": {f"{math.degrees(a):.6g}": (None if np.ma.is_masked(v) else math.degrees(float(v)))
+            # keyed by the azimuth in deg (a label), the tilt in rad
+            "per_azimuth_rad": {f"{math.degrees(a):.6g}": (None if np.ma.is_masked(v) else float(v))
                                 for a, v in zip(az, ft)},
         }
         return out

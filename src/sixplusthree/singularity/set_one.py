@@ -181,7 +181,7 @@ def design_condition(geom: RobotGeometry, n_directions: int = 3600) -> dict:
         "l4_bound_over_R_p": res.radius / geom.R_p,
         "paper_bound_m": paper,
         "bound_minus_paper_m": res.radius - paper,
-        "critical_line_normal_deg": math.degrees(res.psi),
+        "critical_line_normal_rad": float(res.psi),
         "critical_line_offset_m": res.offset,
         "satisfied": bool(geom.l4 < res.radius),
         "margin_m": res.radius - geom.l4,

@@ -191,8 +191,8 @@ def write_locus_study(result: LocusStudyResult, out: OutputSet) -> None:
 
 
 def _locus_report(s: dict, opts: LocusOptions) -> str:
-    lo, hi = s["free_box_deg"]
-    agree = "equal to" if s["agrees_with_paper_eq39"] else "different from"
+    lo, hi = np.degrees(s["free_box_rad"])
+    agree = "agrees with eq. (39)" if s["agrees_with_paper_eq39"] else "differs from eq. (39)"
     lines = [
         "## Set-two singularities in the space of the redundant angles (Fig. 7, eq. 39)",
         "",
@@ -203,15 +203,16 @@ def _locus_report(s: dict, opts: LocusOptions) -> str:
         "",
         "| quantity | ours | paper |",
         "|---|---|---|",
-        f"| largest symmetric free box (open) | ({lo:.6f}, {hi:.6f}) deg | (30, 150) deg, eq. (39): {agree} |",
+        f"| largest symmetric free box (open) | ({lo:.6f}, {hi:.6f}) deg: {agree} | (30, 150) deg |",
         f"| singular edges of the closed box | {len(s['closed_box_singular_edges'])} | mixed corners only |",
         f"| largest deviation of the locus between platform poses | "
         f"{s['pose_independence']['max_deviation_between_poses']:.1e} over {s['pose_independence']['n_poses']} poses "
         "| independent of the pose |",
     ]
-    if "largest_grid_box_deg" in s:
-        lines.append(f"| largest free box of {s['largest_grid_box_cell_deg']:g}-deg cells | "
-                     f"{s['largest_grid_box_deg']} deg ({len(s['largest_grid_box_ties_deg'])} tie(s)) | - |")
+    if "largest_grid_box_rad" in s:
+        box = "; ".join(f"beta_{i + 1} {a:.0f} to {b:.0f}" for i, (a, b) in enumerate(np.degrees(s["largest_grid_box_rad"])))
+        lines.append(f"| largest free box of {np.degrees(s['largest_grid_box_cell_rad']):g}-deg cells | "
+                     f"{box} deg ({len(s['largest_grid_box_ties_rad'])} tie(s)) | - |")
     lines += [
         "",
         "![set-two locus](locus.png)",
