@@ -43,8 +43,8 @@ def main() -> None:
         futs = {c: ex.submit(run, c, args.out, args.step_mm, args.orient_step_deg, args.leg_step_deg) for c in CASES}
         res = {f"{c[0]}_{c[1]}": f.result() for c, f in futs.items()}
     keys = ("reference_perceived_mass_kg", "perceived_mass_kg", "peak_static_torque_nm", "rms_static_torque_nm",
-            "worst_leg_model_mass_rel_error", "reference_max_acceleration_continuous_torque",
-            "reference_max_acceleration_peak_torque", "n_poses_translational", "n_poses_orientational")
+            "worst_leg_model_mass_rel_error", "reference_max_acceleration_continuous_torque_si",
+            "reference_max_acceleration_peak_torque_si", "n_poses_translational", "n_poses_orientational")
     print(json.dumps({k: {kk: v[kk] for kk in keys} for k, v in res.items()}, indent=1))
     if args.docs:
         src = Path(args.out) / "prototype_upright"

@@ -47,7 +47,7 @@ def main() -> None:
         for key, m in s["maps"].items():
             mn = m["minimum"]
             near = ", ".join(f"{k} {v}" for k, v in m["nearest_counts"].items() if v)
-            print(f"  {key:22s} reachable {m['n_reachable']}/{m['n_points']}; min measure {mn['value']:.4f} "
+            print(f"  {key:22s} reachable {m['n_reachable']}/{m['n_points']}; min measure {mn['measure']:.4f} "
                   f"({mn['type']} at {mn['at']}); set one {m['measures']['platform.set_one']['min']:.4f}, "
                   f"set two {m['measures']['platform.set_two']['min']:.4f}, det J {m['measures']['platform.det_J']['min']:.4f} "
                   f"(constant: {m['platform_measures_constant']}); singular points {m['n_singular']}; nearest: {near}")

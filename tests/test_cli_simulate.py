@@ -12,7 +12,7 @@ from .conftest import run_cli
 
 KEYS = ("tracking_error_rms_m", "tracking_error_max_m", "orientation_error_max_rad", "loop_drift_max_m",
         "mode_switches", "peak_force_n", "perceived_mass_kg", "beta_range_rad", "wall_penetration_max_m",
-        "controller_cycle_us")
+        "controller_cycle_median_s", "controller_cycle_p99_s")
 
 
 def test_letgo_writes_the_study_and_the_switch_returns_to_position_control(tmp_path, capsys):
@@ -25,7 +25,7 @@ def test_letgo_writes_the_study_and_the_switch_returns_to_position_control(tmp_p
     s = json.loads((out / "summary.json").read_text())
     for k in KEYS:
         assert k in s
-    assert set(s["controller_cycle_us"]) == {"median", "p99"}
+    assert 0 < s["controller_cycle_median_s"] <= s["controller_cycle_p99_s"] < 1.0
     assert s["mode_switches"] == 2 and s["final_mode"] == "position_control"
     assert s["hold_drift_m"] < 1e-3 and s["travel_after_release_m"] < 2e-3
     assert s["loop_drift_max_m"] < 1e-9

@@ -1,6 +1,7 @@
 """One convention for every number in JSON: every key of a number (or of an array of numbers)
 names its SI unit by a suffix, or is one of the known unitless names; mm and deg appear only on
-flags and in text. Checked over the --json output of every command that has one. Also: values
+flags and in text. Checked over the --json output of every command that has one and over every
+summary.json of a tiny report (built once per session, ``tiny_report`` of conftest). Also: values
 that start with '-' parse as values (``--branch -/outer/p``), and view takes ``--gripper-mm``."""
 
 from __future__ import annotations
@@ -17,21 +18,34 @@ from sixplusthree.cli import build_parser, main
 # a block of mixed SI units whose components the docs list (a 6 x 6 inertia, accelerations along
 # and about axes)
 SI_SUFFIX = re.compile(
-    r"_(m|m2|m3|rad|kg|kg_m2|nm|nms|n|s|hz|m_s|m_s2|rad_s|rad_s2|si)(_max|_min|_ours|_beta_free)?$"
+    r"_(m|m2|m3|rad|rad3|kg|kg_m2|nm|nms|n|s|hz|m_s|m_s2|rad_s|rad_s2|per_s2|si)(_max|_min|_ours|_beta_free)?$"
 )
-# unitless numbers: ratios, counts, indices, measures in [0, 1], ranks, shares
-UNITLESS_SUFFIX = re.compile(r"(_rel|_rel_error_max|_rel_error|_share_max|_fraction|_rank|_rows|_count)$|^n_|^n[a-z]+$")
+# unitless numbers: ratios, counts, indices, measures in [0, 1], ranks, shares, fit qualities
+UNITLESS_SUFFIX = re.compile(r"(_rel|_rel_error_max|_rel_error|_share_max|_fraction|_rank|_rows|_count|_counts|_r2|"
+                             r"_ratio|_over_R_p|_measure|_per_axis|_deviation|_deviation_between_poses|"
+                             r"_deviation_from_formula)$|^n_|^n[a-z]+$")
 UNITLESS_NAMES = {
     "q", "q_reference",  # Pinocchio configurations (SI: rad, and m for the free-flyer's position)
     "rotation",  # rotation matrix
     "selected", "leg", "mobility", "collision_pairs", "constraint_rank", "constraint_rows",
-    "tolerance", "minimum",  # singularity measures in [0, 1]
+    "tolerance", "minimum", "measure", "counterpart_threshold",  # singularity measures in [0, 1]
     "contact_pairs", "solver_iterations_max", "configurations", "equality_rank", "equality_rows", "point_anchors",
+    # counts of a study: steps, poses evaluated, march anomalies, failures, switches, layers, motors, encoder
+    # counts per turn, repetitions of a benchmark, the grid's shape, the load average of the machine
+    "steps", "evaluations", "march_anomalies", "ik_failures", "mode_switches", "assembly_newton_polishes",
+    "convex_layers", "nonconvex_layers", "moving_motors", "encoder_counts", "repeat", "grid_shape", "load_average",
+    "jobs", "max_measure_at_touching_points",
 }
-# blocks whose keys are names, not quantities: their values are unitless (measures) or in the
-# unit of a sibling "unit" key (the limits block of ik, fk and view)
-NAMED_BLOCKS = {"measures"}
+# blocks whose keys are names, not quantities: their values are unitless (measures, counts of the limit that
+# stopped a ray, strokes per axis) or in the unit of a sibling "unit" key (the limits block of ik, fk and view)
+NAMED_BLOCKS = {"measures", "stopped_by", "zero_torsion_stopped_by", "nearest_counts", "perceived_mass_paper_way_strokes"}
 UNIT_BLOCK_KEYS = {"value", "margin", "min", "max", "limit"}
+# a row that names its unit (a parameter's row, a row of the paper's table): its values are in that unit
+ROW_UNITS = {"m", "rad", "kg", "s", "nm", "N m", "kg m^2", "rad/s", "counts/turn", "", "deg", "mm", "m/s^2",
+             "rad/s^2", "us", "N", "Hz", "m^3", "R_p", "points"}
+ROW_VALUE_KEYS = {"value", "ours", "paper_value"}
+# the report's record of a stage echoes the stage's options: the study's option names, as its flags (mm, deg)
+FLAG_ECHO = {"options"}
 
 
 def _is_number(v) -> bool:
@@ -54,10 +68,13 @@ def offending_keys(obj, path: str = "", unit_block: bool = False) -> list[str]:
     if not isinstance(obj, dict):
         return bad
     unit_block = unit_block or obj.get("unit") in ("m", "rad", "kg", "s", "nm")
+    row = isinstance(obj.get("unit"), str) and obj["unit"] in ROW_UNITS
     for k, v in obj.items():
         p = f"{path}/{k}"
+        if row and k in ROW_VALUE_KEYS:
+            continue
         if isinstance(v, dict):
-            if SI_SUFFIX.search(k) or UNITLESS_SUFFIX.search(k) or k in NAMED_BLOCKS:
+            if SI_SUFFIX.search(k) or UNITLESS_SUFFIX.search(k) or k in NAMED_BLOCKS or k in FLAG_ECHO:
                 continue  # the block's keys are directions, legs or measure names in the parent's unit
             bad += offending_keys(v, p, unit_block and k in UNIT_BLOCK_KEYS)
         elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
@@ -73,6 +90,15 @@ def offending_keys(obj, path: str = "", unit_block: bool = False) -> list[str]:
 def test_the_checker_catches_a_bad_key():
     assert offending_keys({"position_mm": [1.0, 2.0], "ok": True, "a": {"beta_deg": 3.0}}) == ["/position_mm", "/a/beta_deg"]
     assert offending_keys({"x_m": 1.0, "perceived_mass_kg": {"x": 1.0}, "lim": {"unit": "rad", "value": 1.0}}) == []
+
+
+@pytest.mark.slow
+def test_every_summary_json_of_a_tiny_report_is_si(tiny_report):
+    """Every summary.json of a tiny report (the report's and each stage's) keeps the convention."""
+    files = sorted(tiny_report["out"].rglob("summary.json"))
+    assert len(files) > 20  # the report's and one per stage that ran
+    bad = {f.relative_to(tiny_report["out"]).as_posix(): offending_keys(json.loads(f.read_text())) for f in files}
+    assert {k: v for k, v in bad.items() if v} == {}
 
 
 def _json_of(capsys, *args) -> dict:

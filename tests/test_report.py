@@ -21,50 +21,13 @@ from sixplusthree.report.plan import default_stages
 from sixplusthree.report.stage import SECTIONS, Stage, StageError, build_options
 from sixplusthree.view.screenshot import find_chromium, load_rgb
 
-from .conftest import REPO
-
-FAKE_ERROR = "the fake stage fails on purpose"
-
-
-def _fail(ctx, out, opts):
-    (out / "partial.csv").write_text("a\n1\n")  # a failed stage's files never reach the report
-    raise RuntimeError(FAKE_ERROR)
-
-
-FAILING = Stage("fake_failure", "control", "A stage that fails", options={"tiny": {}}, run=_fail)
-
-
-def _counting(stages, calls):
-    """The stages with their study's compute (or their run function) counting its calls."""
-    out = []
-    for st in stages:
-        if st.study is not None:
-            def compute(robot, options, progress, _compute=st.study.compute, _key=st.key):
-                calls[_key] = calls.get(_key, 0) + 1
-                return _compute(robot, options, progress)
-            out.append(dataclasses.replace(st, study=dataclasses.replace(st.study, compute=compute)))
-        else:
-            def run(ctx, d, opts, _run=st.run, _key=st.key):
-                calls[_key] = calls.get(_key, 0) + 1
-                return _run(ctx, d, opts)
-            out.append(dataclasses.replace(st, run=run))
-    return out
+from .conftest import FAKE_ERROR, REPO, _counting
 
 
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
-    """The tiny report of the prototype, built twice with the same cache (call counts per run)."""
-    base = tmp_path_factory.mktemp("report")
-    out, cache = base / "prototype", base / "cache"
-    calls1, calls2 = {}, {}
-    lines = []
-    opts = ReportOptions(params="prototype", mode="tiny", cache_dir=cache, progress=False, log=lines.append)
-    s1 = build_report(out, opts, stages=_counting(default_stages() + [FAILING], calls1))
-    first = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()}
-    s2 = build_report(out, opts, stages=_counting(default_stages() + [FAILING], calls2))
-    return {"out": out, "cache": cache, "s1": s1, "s2": s2, "calls1": calls1, "calls2": calls2, "first": first,
-            "lines": lines}
-
+def tiny(tiny_report):
+    """The session's tiny report of the prototype (conftest: built twice with the same cache, a failing stage added)."""
+    return tiny_report
 
 
 @pytest.mark.slow
@@ -268,7 +231,7 @@ def test_about_a_figure_is_graded_within_fifteen_percent_with_its_reason():
     from sixplusthree.report.paper import verdict_text
 
     acc = {k: 500.0 for k in ("+rx", "-rx", "+ry", "-ry", "+rz", "-rz", "+z", "-z")} | {"+x": 9.7, "-x": 11.0, "+y": 10.5, "-y": 12.0}
-    summary = {"dynamics": {"table": {"status": "ok", "summary": {"reference_max_acceleration_continuous_torque": acc}}}}
+    summary = {"dynamics": {"table": {"status": "ok", "summary": {"reference_max_acceleration_continuous_torque_si": acc}}}}
     acc.update({"-ry": 102.0, "+z": 28.0})
     rows = {r["id"]: r for r in compare(summary, "prototype")}
     assert verdict_text(rows["acc_ang"]) == "differs (30% below 145; within 15% agrees)"
@@ -306,7 +269,8 @@ def test_model_summary_has_info_fields_and_every_parameter_with_a_source(robot):
     rows = {r["key"]: r for r in s["parameters"]}
     assert rows["geometry.R_p"] == {"key": "geometry.R_p", "value": 0.125, "unit": "m", "source": "platform circumradius, Sec. VII"}
     assert rows["motor.encoder_counts"]["source"] == "counts per turn with quadrature, Sec. IX"
-    assert rows["limits.s2_s7_angle"]["value_deg"] == pytest.approx([10.0, 170.0])
+    assert rows["limits.s2_s7_angle"]["unit"] == "rad"
+    assert np.degrees(rows["limits.s2_s7_angle"]["value"]) == pytest.approx([10.0, 170.0])
     numeric = [r for r in s["parameters"] if not isinstance(r["value"], str)]
     assert len(numeric) > 35 and all(r["source"] for r in numeric), [r["key"] for r in numeric if not r["source"]]
     assert sum(s["body_masses_kg"].values()) == pytest.approx(s["moving_mass_kg"], abs=1e-12)

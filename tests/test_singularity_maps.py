@@ -59,7 +59,7 @@ def test_orientational_map_reference_point(geom):
     Q = maps.tilt_torsion_matrix(math.radians(120), math.radians(30), math.radians(-30))
     assert np.allclose(o.values[0, 1, 1], evaluate(geom, maps.REFERENCE_POSITION, Q, beta).stacked(True))
     s = o.summary()
-    assert s["n_singular"] == 0 and s["minimum"]["value"] > 0.1
+    assert s["n_singular"] == 0 and s["minimum"]["measure"] > 0.1
 
 
 def test_nonredundant_jacobian_matches_finite_differences(geom):

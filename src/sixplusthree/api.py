@@ -41,7 +41,15 @@ if TYPE_CHECKING:
 class Pose(NamedTuple):
     """A platform pose: ``position`` (3,) m of O' in the base frame, ``rotation`` (3, 3) Q (the
     platform frame in the base frame), ``beta`` (3,) rad the redundant angles. Unpacks into the
-    arguments of :func:`inverse_kinematics`: ``s3.inverse_kinematics(robot, *pose)``."""
+    arguments of :func:`inverse_kinematics`: ``s3.inverse_kinematics(robot, *pose)``.
+
+    Example:
+
+    >>> robot = s3.load_robot("prototype")
+    >>> pz = s3.pose(robot, [0.0, 0.0, 0.35])
+    >>> pz.position.tolist(), np.degrees(pz.beta).round(1).tolist()
+    ([0.0, 0.0, 0.35], [90.0, 90.0, 90.0])
+    """
 
     position: np.ndarray
     rotation: np.ndarray
@@ -52,7 +60,12 @@ def pose(robot: Robot, position, rotation=None, beta=None) -> Pose:
     """The checked :class:`Pose` of ``position`` (3,) m, ``rotation`` (3, 3) (default identity)
     and ``beta`` (3,) rad (default: the parameter set's beta), with the command line's checks.
 
-    Example: ``s3.pose(robot, [0, 0, 0.35], beta=np.deg2rad([80, 90, 100]))``.
+    Example (the position in m, beta in rad; a beta outside the set's limits is an InputError):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> pz = s3.pose(robot, [0, 0, 0.35], beta=np.deg2rad([80, 90, 100]))
+    >>> np.degrees(pz.beta).round(1).tolist()
+    [80.0, 90.0, 100.0]
     """
     from .kinematics.inverse import check_rotation
 
@@ -78,10 +91,13 @@ def inverse_kinematics(robot: Robot, position, rotation=None, beta=None, branch=
     set's). Raises UnreachablePoseError (leg, reason) or InputError. Mirrors
     :func:`forward_kinematics`. The tree configuration and residual: :func:`solve_pose`.
 
-    Example::
+    Example (the reference pose; the three legs are alike there):
 
-        theta = s3.inverse_kinematics(robot, [0.0, 0.0, 0.35])          # reference pose
-        theta = s3.inverse_kinematics(robot, [0.01, 0, 0.33], s3.rotation_rpy(0.1, 0, 0))
+    >>> robot = s3.load_robot("prototype")
+    >>> theta = s3.inverse_kinematics(robot, [0.0, 0.0, 0.35])
+    >>> theta.shape, theta[:3].round(4).tolist()
+    ((9,), [-0.1419, 1.015, -0.3353])
+    >>> tilted = s3.inverse_kinematics(robot, [0.01, 0, 0.33], s3.rotation_rpy(0.1, 0, 0))
     """
     from .kinematics.inverse import BRANCHES, branch_index
     from .kinematics.inverse import inverse_kinematics as ik
@@ -98,10 +114,13 @@ def forward_kinematics(robot: Robot, actuated, fivebar: str = "p") -> Pose:
     ``sixplusthree fk``). Returns a :class:`Pose` (m, rotation matrix, rad). Mirrors
     :func:`inverse_kinematics`; the tree configuration: :func:`configuration_from_actuated`.
 
-    Example::
+    Example (the round trip of :func:`inverse_kinematics`):
 
-        pose = s3.forward_kinematics(robot, theta)
-        pose.position            # (3,) m
+    >>> robot = s3.load_robot("prototype")
+    >>> theta = s3.inverse_kinematics(robot, [0.01, 0.0, 0.33])
+    >>> back = s3.forward_kinematics(robot, theta)
+    >>> bool(np.allclose(back.position, [0.01, 0.0, 0.33], atol=1e-9)), np.degrees(back.beta).round(3).tolist()
+    (True, [90.0, 90.0, 90.0])
     """
     from .model.configuration import configuration_from_actuated
 
@@ -116,7 +135,12 @@ def forward_kinematics(robot: Robot, actuated, fivebar: str = "p") -> Pose:
 def rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """Q = Rz(yaw) Ry(pitch) Rx(roll) (rad), Pinocchio's ``rpy.rpyToMatrix``.
 
-    Example: ``s3.rotation_rpy(0.0, np.deg2rad(10), 0.0)``.
+    Example (10 deg of pitch):
+
+    >>> s3.rotation_rpy(0.0, np.deg2rad(10), 0.0).round(4)
+    array([[ 0.9848,  0.    ,  0.1736],
+           [ 0.    ,  1.    ,  0.    ],
+           [-0.1736,  0.    ,  0.9848]])
     """
     from .orientation import rpy_matrix
 
@@ -129,9 +153,12 @@ def check_pose(robot: Robot | RobotGeometry, position, rotation=None, beta=None,
     (each in [0, 1]: 0 singular, 1 far) and ``tolerance`` (default 1e-6).
 
     ``robot`` a Robot (or a bare :class:`~sixplusthree.geometry.RobotGeometry`: then beta, which
-    has no set limits to be checked against, is required). Example::
+    has no set limits to be checked against, is required). Example (the prototype's reference pose):
 
-        s3.check_pose(robot, [0, 0, 0.35])["nearest"]
+    >>> robot = s3.load_robot("prototype")
+    >>> c = s3.check_pose(robot, [0, 0, 0.35])
+    >>> c["singular"], c["nearest"], round(c["minimum"], 2)
+    (False, 'leg1.type_I_axis', 0.59)
     """
     from .geometry import RobotGeometry
     from .singularity.measures import DEFAULT_TOLERANCE
@@ -150,7 +177,15 @@ def check_pose(robot: Robot | RobotGeometry, position, rotation=None, beta=None,
 class Feasibility:
     """The limits of Sec. VII-A at one pose: ``ok``; ``failed`` the first limit that fails
     (None when the pose passes); ``tightest`` the limit nearest to failing; ``margins`` every
-    limit's margin (m or rad; negative: violated); ``pairs`` colliding link pairs."""
+    limit's margin (m or rad; negative: violated); ``pairs`` colliding link pairs.
+
+    Example (a pose beyond the spherical joints' range fails there; see :func:`check_feasibility`):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> f = s3.check_feasibility(robot, [0, 0, 0.35], s3.rotation_rpy(0, 0, np.pi / 2))
+    >>> f.ok, f.failed, f.margins["spherical_range"] < 0
+    (False, 'spherical_range', True)
+    """
 
     ok: bool
     failed: str | None
@@ -166,10 +201,12 @@ def check_feasibility(robot: Robot, position, rotation=None, beta=None, collisio
     judge a pose (:class:`~sixplusthree.model.feasibility.FeasibilityChecker`; for many poses
     build the checker once and call ``check_poses``).
 
-    Example::
+    Example (the reference pose passes; the collision margin is nearest to failing, in m):
 
-        f = s3.check_feasibility(robot, [0, 0, 0.35])
-        f.ok, f.failed, f.margins["collision"]    # True, None, margin in m
+    >>> robot = s3.load_robot("prototype")
+    >>> f = s3.check_feasibility(robot, [0, 0, 0.35])
+    >>> f.ok, f.failed, f.tightest, round(1000 * f.margins["collision"], 1)
+    (True, None, 'collision', 5.8)
     """
     from .model.feasibility import FeasibilityChecker
 
@@ -187,7 +224,11 @@ def perceived_mass(robot: Robot, position, rotation=None, beta=None, beta_held: 
     1 / (Lambda^-1)_kk of the reflected inertia at the platform frame), beta held (the motors
     hold it) or free. The paper's prototype: about 0.5 kg in x-y and 0.35 kg in z.
 
-    Example: ``s3.perceived_mass(robot, [0, 0, 0.35])["z"]``.
+    Example (kg at the reference pose, beta held):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> {k: round(v, 2) for k, v in s3.perceived_mass(robot, [0, 0, 0.35]).items()}
+    {'x': 0.59, 'y': 0.59, 'z': 0.3}
     """
     from .dynamics.reflected import perceived_mass_kg, reflected_inertia
     from .model.configuration import configuration_from_pose
@@ -202,11 +243,14 @@ def translational_workspace(robot: Robot, options=None, progress: bool = False):
     every direction, volume, convexity, as ``sixplusthree workspace translational``.
 
     ``options`` a :class:`~sixplusthree.workspace.translational.TranslationalOptions` (steps in
-    m and deg; the paper's 1 mm, 1 deg is slow: use 20 mm and 10 deg to try). Example::
+    m and deg; the paper's 1 mm, 1 deg is slow: use 20 mm and 10 deg to try). Example (100 mm and 45 deg steps,
+    a fraction of a second; the summary is SI):
 
-        from sixplusthree import TranslationalOptions
-        res = s3.translational_workspace(robot, TranslationalOptions(step_m=0.02, step_deg=10.0))
-        res.summary()["volume_m3"]
+    >>> robot = s3.load_robot("prototype")
+    >>> res = s3.translational_workspace(robot, s3.TranslationalOptions(step_m=0.1, step_deg=45.0, jobs=1))
+    >>> s = res.summary()
+    >>> s["h_max_m"], s["volume_m3"] > 0.1
+    (0.5, True)
     """
     from .workspace.translational import TranslationalOptions, compute
 
@@ -220,10 +264,12 @@ def orientational_workspace(robot: Robot, options=None, progress: bool = False):
     azimuth and torsion, torsion span, as ``sixplusthree workspace orientational``.
 
     ``options`` an :class:`~sixplusthree.workspace.orientational.OrientationalOptions` (position
-    in m, step in deg). Example::
+    in m, step in deg). Example (30 deg steps; the summary's angles are in rad):
 
-        from sixplusthree import OrientationalOptions
-        res = s3.orientational_workspace(robot, OrientationalOptions(step_deg=10.0))
+    >>> robot = s3.load_robot("prototype")
+    >>> res = s3.orientational_workspace(robot, s3.OrientationalOptions(step_deg=30.0, jobs=1))
+    >>> round(float(np.degrees(res.summary()["torsion_span_rad"])))
+    210
     """
     from .workspace.orientational import OrientationalOptions, compute
 

@@ -41,7 +41,8 @@ def measure(robot: Robot, repeat: int = 5, n_batch: int = 10000, seed: int = 0) 
     rows, missing = [], []
 
     def row(what, median, unit, n):
-        rows.append({"what": what, "median": float(median), "unit": unit, "n": int(n)})
+        # SI in the summary: seconds per call or per pose (``per``); the report prints us
+        rows.append({"what": what, "median_s": 1e-6 * float(median), "per": unit.split("/")[1], "n_calls": int(n)})
 
     # batch IK
     p = np.array([0.0, 0.0, 0.35]) + rng.uniform(-0.08, 0.08, (n_batch, 3))
@@ -138,7 +139,7 @@ class HotPathResult:
     values: dict
 
     def summary(self) -> dict:
-        """``timings`` (what, median, unit, n), ``unavailable``, ``repeat``, the machine and its load."""
+        """``timings`` (what, median_s, per call or pose, n_calls), ``unavailable``, ``repeat``, the machine and its load."""
         return self.values
 
 
@@ -152,7 +153,7 @@ def write_hot_paths(result: HotPathResult, out: OutputSet) -> None:
     s = result.values
     rows = ["| hot path | median | unit | calls per run |", "|---|---|---|---|"]
     for r in s["timings"]:
-        rows.append(f"| {r['what']} | {r['median']:.4g} | {r['unit']} | {r['n']} |")
+        rows.append(f"| {r['what']} | {1e6 * r['median_s']:.4g} | us/{r['per']} | {r['n_calls']} |")
     for r in s["unavailable"]:
         rows.append(f"| {r['what']} | not measured | | {r['reason']} |")
     lines = [

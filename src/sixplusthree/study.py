@@ -84,7 +84,18 @@ def prepare(study: Study, options, out: str | Path | OutputSet, command: list[st
 def run_study(study: Study, robot: Robot | None, options, out: str | Path | OutputSet, progress: bool = False,
               command: list[str] | None = None) -> dict:
     """Validate, compute, write the result's files and then ``summary.json`` through one output
-    set, and return the summary (cleaned: numpy to Python, non-finite refused)."""
+    set, and return the summary (cleaned: numpy to Python, non-finite refused).
+
+    Example (the orientational workspace at 45 deg steps into a temporary folder; the summary is SI):
+
+    >>> import tempfile
+    >>> from sixplusthree.workspace.study import ORIENTATIONAL
+    >>> robot = s3.load_robot("prototype")
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     s = s3.run_study(ORIENTATIONAL, robot, s3.OrientationalOptions(step_deg=45.0, jobs=1), d + "/o")
+    >>> round(float(np.degrees(s["torsion_span_rad"])))
+    225
+    """
     outset = prepare(study, options, out, command)
     with outset:
         result = study.compute(robot, options, progress)

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import math
+
 from ..errors import InputError
 from ..paper import PAPER
 from ..validation import in_range
@@ -138,7 +140,8 @@ def _print(args, s: dict) -> None:
     if s["tracking_error_rms_m"] is not None:
         print(f"tracking error    RMS {mm(s['tracking_error_rms_m'])}, max {mm(s['tracking_error_max_m'])}, "
               f"orientation max {s['orientation_error_max_rad']:.3e} rad")
-    print(f"beta range        [{s['beta_range_deg'][0]:.2f}, {s['beta_range_deg'][1]:.2f}] deg")
+    lo, hi = (math.degrees(v) for v in s["beta_range_rad"])
+    print(f"beta range        [{lo:.2f}, {hi:.2f}] deg")
     print(f"loop drift max    {s['loop_drift_max_m']:.2e} m")
     if s["perceived_mass_kg"]:
         pm = s["perceived_mass_kg"]
@@ -158,6 +161,5 @@ def _print(args, s: dict) -> None:
               f"{'never' if back is None else f'{back:.4f} s'}; hold drift {mm(s['hold_drift_m'])}, "
               f"final mode {s['final_mode']}")
     print(f"peak user force   {s['peak_force_n']:.2f} N, mode switches {s['mode_switches']}")
-    c = s["controller_cycle_us"]
-    print(f"controller cycle  median {c['median']:.1f} us, p99 {c['p99']:.1f} us")
+    print(f"controller cycle  median {1e6 * s['controller_cycle_median_s']:.1f} us, p99 {1e6 * s['controller_cycle_p99_s']:.1f} us")
     print(f"wrote {args.out}")

@@ -175,7 +175,7 @@ def run_map(args) -> int:
     s = run_study_command(args, MAPS, options)
     for name, m in s["maps"].items():
         mn = m["minimum"]
-        txt = "no reachable point" if mn is None else f"min measure {mn['value']:.4f} ({mn['type']})"
+        txt = "no reachable point" if mn is None else f"min measure {mn['measure']:.4f} ({mn['type']})"
         print(f"{name:28s} {m['n_reachable']}/{m['n_points']} reachable, {txt}, {m['n_singular']} singular")
     if "nonredundant" in s:
         nrs = s["nonredundant"]

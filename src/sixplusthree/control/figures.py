@@ -116,7 +116,7 @@ def report_markdown(res, figure_names: list[str]) -> str:
              f"{_fmt(s['tracking_error_max_m'], 1e3, 'mm')} | - |",
              f"| orientation error max | {_fmt(s['orientation_error_max_rad'], 180 / math.pi, 'deg')} | - |",
              f"| loop drift max | {_fmt(s['loop_drift_max_m'], 1.0, 'm')} | - |",
-             f"| beta range | {_fmt(s['beta_range_deg'], 1.0, 'deg', 4)} | near 90 deg (Fig. 16) |",
+             f"| beta range | {_fmt(s['beta_range_rad'], 180 / math.pi, 'deg', 4)} | near 90 deg (Fig. 16) |",
              f"| mode switches | {s['mode_switches']} | - |",
              f"| peak user force | {_fmt(s['peak_force_n'], 1.0, 'N')} | < 6 N (x, y), < 8 N (z) |",
              f"| perceived mass (fit F = m a + F0) | {_fmt(s['perceived_mass_kg'], 1.0, 'kg')} | 0.5 (x, y), 0.35 (z) kg |",
@@ -125,8 +125,8 @@ def report_markdown(res, figure_names: list[str]) -> str:
         lines.append(f"| reflected mass at the start pose, beta held / free | {_fmt(s['reflected_mass_kg'], 1.0, 'kg')} / "
                      f"{_fmt(s['reflected_mass_beta_free_kg'], 1.0, 'kg')} | - |")
     lines.append(f"| wall penetration max | {_fmt(s['wall_penetration_max_m'], 1e3, 'mm')} | - |")
-    lines.append(f"| controller cycle median / p99 | {_fmt(s['controller_cycle_us']['median'], 1.0, 'us')} / "
-                 f"{_fmt(s['controller_cycle_us']['p99'], 1.0, 'us')} | period 500 us |")
+    lines.append(f"| controller cycle median / p99 | {_fmt(s['controller_cycle_median_s'], 1e6, 'us')} / "
+                 f"{_fmt(s['controller_cycle_p99_s'], 1e6, 'us')} | period 500 us |")
     lines.append("")
     for f in figure_names:
         lines.append(f"![{f}]({f})")

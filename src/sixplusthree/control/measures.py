@@ -5,7 +5,6 @@ hold after letting go, and the summary of a run (:func:`summarise`). Units SI.
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -67,15 +66,15 @@ def perceived_mass(res, hand) -> dict:
 def summarise(robot: Robot, res, ctrl, hand) -> dict:
     """The summary of a scenario run ``res`` (a ``scenarios.ScenarioResult``; SI, unit-suffixed
     keys): duration, rate, controller cycle
-    time (us), loop drift, beta range, hand force, torque peak and saturation; per kind of run the
+    time (s: median and 99th percentile), loop drift, beta range, hand force, torque peak and saturation; per kind of run the
     tracking errors (position control), the perceived and reflected masses against the paper's
     (interaction, Sec. XI), the wall penetration (wall), the hold after release (letgo)."""
     s: dict = {"scenario": res.name, "params": robot.params.name, "duration_s": float(res.t[-1] + res.t[1] - res.t[0]),
                "rate_hz": float(1.0 / (res.t[1] - res.t[0])), "steps": int(len(res.t))}
-    s["controller_cycle_us"] = {"median": float(np.median(res.cycle_us)), "p99": float(np.percentile(res.cycle_us, 99))}
+    s["controller_cycle_median_s"] = 1e-6 * float(np.median(res.cycle_us))
+    s["controller_cycle_p99_s"] = 1e-6 * float(np.percentile(res.cycle_us, 99))
     s["loop_drift_max_m"] = float(np.max(res.loop_drift))
     s["beta_range_rad"] = [float(res.beta.min()), float(res.beta.max())]
-    s["beta_range_deg"] = [math.degrees(v) for v in s["beta_range_rad"]]
     f = np.linalg.norm(res.wrench[:, :3], axis=1)
     s["peak_force_n"] = float(f.max())
     s["peak_force_axis_n"] = {ax: float(np.max(np.abs(res.wrench[:, k]))) for k, ax in enumerate("xyz")}

@@ -108,7 +108,7 @@ class CounterweightOptimum:
             "peak_static_torque_none_nm": float(np.abs(self.tau_none).max()),
             "peak_static_torque_file_nm": float(np.abs(self.tau_file).max()),
             "peak_static_torque_optimum_nm": float(np.abs(self.tau_optimum).max()),
-            "optimum": [dataclasses.asdict(c) for c in self.counterweights],
+            "optimum": [{"link": c.link, "position_m": c.position, "mass_kg": c.mass} for c in self.counterweights],
             "optimum_total_mass_kg": 3.0 * sum(c.mass for c in self.counterweights),
             "felt_mass_file_kg": self.felt_mass_file_kg,
             "felt_mass_optimum_kg": self.felt_mass_optimum_kg,

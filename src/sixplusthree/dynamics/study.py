@@ -6,6 +6,8 @@ angles, the counterweight cases, the felt-mass breakdown, five figures (:mod:`.f
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import io
@@ -137,8 +139,8 @@ def report_markdown(s: dict, figs: list[str]) -> str:
     """``report.md`` of the table: the paper's numbers against ours (kg, m/s^2, rad/s^2, N m)."""
     ref = s["reference_perceived_mass_kg"]
     rf = s["reference_perceived_mass_beta_free_kg"]
-    ac = s["reference_max_acceleration_continuous_torque"]
-    ap = s["reference_max_acceleration_peak_torque"]
+    ac = s["reference_max_acceleration_continuous_torque_si"]
+    ap = s["reference_max_acceleration_peak_torque_si"]
     pk = s["peak_static_torque_nm"]
     rm = s["rms_static_torque_nm"]
     le = s["leg_model_error"]
@@ -149,8 +151,8 @@ def report_markdown(s: dict, figs: list[str]) -> str:
         f"Exact 9 x 9 model in the motor coordinates, the paper's leg model (eqs. 41-42), the inertia felt at the platform "
         f"frame, static torques and the acceleration capability over a translational grid (step {g['step_m'] * 1e3:.0f} mm, "
         f"|x|, |y| <= {g['xy_half_m'] * 1e3:.0f} mm, z in [{g['z_range_m'][0] * 1e3:.0f}, {g['z_range_m'][1] * 1e3:.0f}] mm, Q = I: "
-        f"{s['n_poses_translational']} reachable poses) and a roll-pitch grid at (0, 0, 350) mm (step {g['orient_step_deg']:g} deg, "
-        f"+-{g['orient_max_deg']:g} deg: {s['n_poses_orientational']} poses).",
+        f"{s['n_poses_translational']} reachable poses) and a roll-pitch grid at (0, 0, 350) mm (step {math.degrees(g['orient_step_rad']):g} deg, "
+        f"+-{math.degrees(g['orient_max_rad']):g} deg: {s['n_poses_orientational']} poses).",
         "",
         "| quantity | paper | ours |",
         "|---|---|---|",
@@ -179,7 +181,7 @@ def report_markdown(s: dict, figs: list[str]) -> str:
     o = s["counterweight_optimum"]
     lines += [
         "",
-        "Optimum (same total mass, per leg): " + "; ".join(f"{c['link']} {c['mass']:.4f} kg at {c['position']:+.4f} m" for c in o["optimum"])
+        "Optimum (same total mass, per leg): " + "; ".join(f"{c['link']} {c['mass_kg']:.4f} kg at {c['position_m']:+.4f} m" for c in o["optimum"])
         + f" (felt mass at the reference {o['felt_mass_optimum_kg']['x']:.3f} / {o['felt_mass_optimum_kg']['z']:.3f} kg in x / z). "
         "Upside down every static torque changes sign, so the optimum is the same.",
         "",

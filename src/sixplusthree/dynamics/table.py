@@ -178,6 +178,12 @@ FILES = ("README.md", "breakdown.csv", "counterweights.csv", "fig1_perceived_mas
          "orientational.csv", "orientational.npz", "report.md", "summary.json", "translational.csv", "translational.npz")
 
 
+def _grid_si(grid: dict) -> dict:
+    """The table's options in SI: the angular steps and bounds (``*_deg`` fields, as the flags) in rad."""
+    return {(k[:-4] + "_rad" if k.endswith("_deg") else k): (math.radians(v) if k.endswith("_deg") else v)
+            for k, v in grid.items()}
+
+
 @dataclass
 class TableResult:
     """Everything the dynamics table computed (SI): the per-pose arrays of both grids
@@ -214,7 +220,7 @@ class TableResult:
             "n_poses_translational": self.n_translational,
             "n_poses_orientational": self.n_orientational,
             "n_leg_samples": int(len(legtab["theta1_rad"])),
-            "grid": dataclasses.asdict(options),
+            "grid": _grid_si(dataclasses.asdict(options)),
             "moving_mass_kg": self.robot_numbers["moving_mass_kg"],
             "counterweight_mass_kg": self.robot_numbers["counterweight_mass_kg"],
             "reference_perceived_mass_kg": ref["perceived_mass_kg"],
@@ -234,11 +240,12 @@ class TableResult:
                        "worst_accel_rel": float(d["leg_accel_rel_error"].max()) if len(d["leg_accel_rel_error"]) else None}
                 for name, d in both.items()},
             "worst_leg_model_mass_rel_error": float(max(np.max(d["leg_mass_rel_error"]) for d in both.values() if len(d["leg_mass_rel_error"]))),
-            "reference_max_acceleration_peak_torque": ref["max_acceleration_peak_torque"],
-            "reference_max_acceleration_continuous_torque": ref["max_acceleration_continuous_torque"],
-            "reference_max_acceleration_peak_torque_beta_free": ref["max_acceleration_peak_torque_beta_free"],
-            "min_max_acceleration_continuous_torque_translational": dict(zip(DIRECTIONS, tr["acc_cont"].min(axis=0).tolist())),
-            "min_max_acceleration_peak_torque_translational": dict(zip(DIRECTIONS, tr["acc_peak"].min(axis=0).tolist())),
+            # accelerations per direction: m/s^2 along +-x, +-y, +-z, rad/s^2 about +-rx, +-ry, +-rz (_si)
+            "reference_max_acceleration_peak_torque_si": ref["max_acceleration_peak_torque"],
+            "reference_max_acceleration_continuous_torque_si": ref["max_acceleration_continuous_torque"],
+            "reference_max_acceleration_peak_torque_beta_free_si": ref["max_acceleration_peak_torque_beta_free"],
+            "min_max_acceleration_continuous_torque_translational_si": dict(zip(DIRECTIONS, tr["acc_cont"].min(axis=0).tolist())),
+            "min_max_acceleration_peak_torque_translational_si": dict(zip(DIRECTIONS, tr["acc_peak"].min(axis=0).tolist())),
             "breakdown_reference_kg": breakdown,
             "torque_limits_nm": self.robot_numbers["torque_limits_nm"],
             "paper": PAPER,

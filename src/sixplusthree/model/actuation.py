@@ -33,7 +33,14 @@ if TYPE_CHECKING:
 
 
 def actuation_map(robot: Robot, data: pin.Data, q: np.ndarray) -> np.ndarray:
-    """G (nv x 9) with q' = G theta' at the assembled configuration q (see the module doc)."""
+    """G (nv x 9) with q' = G theta' at the assembled configuration q (see the module doc).
+
+    Example:
+
+    >>> robot = s3.load_robot("prototype")
+    >>> s3.actuation_map(robot, robot.create_data(), s3.reference_configuration(robot)).shape
+    (24, 9)
+    """
     _, Jc = closure_residual(robot, data, q)
     return actuation_map_from_closure(robot, Jc)
 
@@ -54,7 +61,14 @@ def platform_jacobian(robot: Robot, data: pin.Data) -> np.ndarray:
 
 
 def twist_map(robot: Robot, data: pin.Data, q: np.ndarray) -> np.ndarray:
-    """H (nv x 6) with q' = H t for beta' = 0, t = [p'; omega] of the platform frame in base axes."""
+    """H (nv x 6) with q' = H t for beta' = 0, t = [p'; omega] of the platform frame in base axes (m/s, rad/s).
+
+    Example:
+
+    >>> robot = s3.load_robot("prototype")
+    >>> s3.twist_map(robot, robot.create_data(), s3.reference_configuration(robot)).shape
+    (24, 6)
+    """
     _, Jc = closure_residual(robot, data, q)
     return twist_map_from_terms(robot, Jc, platform_jacobian(robot, data))
 

@@ -29,6 +29,13 @@ def closure_residual(robot: Robot, data: pin.Data, q: np.ndarray, jacobian: bool
     For a cut between frames c1 and c2, e = R1^T (p2 - p1) (Pinocchio's PointAnchor convention)
     and de/dv = R1^T (J2 - J1 + [p2 - p1]x W1), with J, W the linear and angular frame Jacobians
     in world-aligned axes. The identically zero rows of planar cuts are dropped.
+
+    Example (15 closure rows on 24 velocities; zero at an assembled configuration):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> e, de = s3.closure_residual(robot, robot.create_data(), s3.reference_configuration(robot))
+    >>> e.shape, de.shape, bool(np.abs(e).max() < 1e-12)
+    ((15,), (15, 24), True)
     """
     model = robot.model
     if jacobian:

@@ -88,7 +88,14 @@ def solve_pose(
     robot: Robot, position, rotation, beta, branch=DEFAULT_BRANCH, previous: Sequence[float] | None = None
 ) -> IKResult:
     """:func:`~sixplusthree.kinematics.inverse.inverse_kinematics` of one pose, with the tree
-    configuration ``q`` and its loop-closure residual ``residual`` (m) filled in."""
+    configuration ``q`` and its loop-closure residual ``residual`` (m) filled in.
+
+    Example (p in m, Q, beta in rad):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> r = s3.solve_pose(robot, np.array([0.0, 0.0, 0.35]), np.eye(3), np.full(3, np.pi / 2))
+    >>> r.q.shape, bool(r.residual < 1e-12), np.round(r.actuated[:3], 4).tolist()
+    ((25,), True, [-0.1419, 1.015, -0.3353])"""
     res = inverse_kinematics(robot.geometry, position, rotation, beta, branch, previous)
     q = tree_configurations(robot, res.solution)[0]
     return dataclasses.replace(res, q=q, residual=float(closure_residuals(robot, q)[0]))
@@ -99,6 +106,14 @@ def configuration_from_pose(robot: Robot, position, rotation, beta, branch=DEFAU
     closed-form IK (eq. 36, Appendix B) in ``branch`` (one label, or one per leg).
 
     Raises UnreachablePoseError naming the leg and the reason when the IK has no solution.
+
+    Example (the reference pose closes the loops to rounding):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> q = s3.configuration_from_pose(robot, np.array([0.0, 0.0, 0.35]), np.eye(3), np.full(3, np.pi / 2))
+    >>> e, _ = s3.closure_residual(robot, robot.create_data(), q)
+    >>> q.shape, bool(np.abs(e).max() < 1e-12)
+    ((25,), True)
     """
     res = inverse_kinematics(robot.geometry, position, rotation, beta, branch)
     return tree_configurations(robot, res.solution)[0]
@@ -111,6 +126,14 @@ def configuration_from_actuated(robot: Robot, actuated: np.ndarray, fivebar: str
     is chosen by :func:`~sixplusthree.kinematics.forward_global.select_working` (beta within the
     set's limits, then the smallest rotation from Q = I, then nearest the reference position);
     the IK in the leg branches found rebuilds q. Returns (q, solutions, raw, index of the chosen).
+
+    Example (the round trip from the motor angles of the reference pose):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> theta = s3.inverse_kinematics(robot, [0.0, 0.0, 0.35])
+    >>> q, solutions, _, k = s3.configuration_from_actuated(robot, theta)
+    >>> bool(np.allclose(q, s3.reference_configuration(robot), atol=1e-9)), (solutions[k].position.round(6) + 0.0).tolist()
+    (True, [0.0, 0.0, 0.35])
     """
     geom = robot.geometry
     sols, raw = solutions(geom, actuated, fivebar)
@@ -121,7 +144,14 @@ def configuration_from_actuated(robot: Robot, actuated: np.ndarray, fivebar: str
 
 
 def reference_configuration(robot: Robot) -> np.ndarray:
-    """The reference pose: p = (0, 0, 350) mm, Q = I, beta from the parameter set."""
+    """The reference pose: p = (0, 0, 350) mm, Q = I, beta from the parameter set.
+
+    Example:
+
+    >>> robot = s3.load_robot("prototype")
+    >>> s3.reference_configuration(robot).shape
+    (25,)
+    """
     return configuration_from_pose(robot, REFERENCE_POSITION, np.eye(3), np.array(robot.params.redundancy.beta))
 
 
@@ -134,6 +164,13 @@ def assemble_from_actuated(
     (:func:`configuration_from_actuated`), which Newton only polishes; with a guess (e.g. the
     previous control sample) the assembly mode found is the one nearest to the guess.
     Returns (q, residual in m).
+
+    Example:
+
+    >>> robot = s3.load_robot("prototype")
+    >>> q, residual = s3.assemble_from_actuated(robot, s3.inverse_kinematics(robot, [0.0, 0.0, 0.35]))
+    >>> q.shape, bool(residual < 1e-12)
+    ((25,), True)
     """
     actuated = np.asarray(actuated, dtype=float)
     if actuated.shape != (9,) or not np.all(np.isfinite(actuated)):

@@ -40,7 +40,15 @@ class Closure:
 
 @dataclass
 class Robot:
-    """Models of the robot (no Data): see :func:`load_robot`."""
+    """Models of the robot (no Data): see :func:`load_robot`; each thread or process makes its own Data.
+
+    Example:
+
+    >>> robot = s3.load_robot("prototype")
+    >>> data = robot.create_data()
+    >>> robot.params.name, round(robot.moving_mass(), 2)
+    ('prototype', 11.2)
+    """
 
     params: RobotParameters
     geometry: RobotGeometry
@@ -165,6 +173,12 @@ def load_robot(params: RobotParameters | str | Path = "prototype", urdf: str | P
     With ``urdf`` given, the URDF and the ``<name>.closures.yaml`` beside it are read from disk;
     otherwise they are generated from the parameter set (or read from the description cache,
     :mod:`sixplusthree.model.cache`, when the same inputs were expanded before).
+
+    Example (the prototype: 25 coordinates of the tree, nine motors, three redundant joints):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> robot.nq, robot.nv, len(robot.actuated_names), robot.redundant_names
+    (25, 24, 9, ['leg1_beta', 'leg2_beta', 'leg3_beta'])
     """
     p = load_parameters(params, warn=False) if not isinstance(params, RobotParameters) else params
     if urdf is None:

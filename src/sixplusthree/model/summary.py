@@ -11,7 +11,6 @@ file's ``sources`` mapping for its top-level section.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -67,7 +66,7 @@ def _comment(lines: list[str], line: int, col: int) -> str:
 def parameter_table(path: str | Path) -> list[dict]:
     """Every leaf of a parameter YAML file as ``{key, value, unit, source}`` rows, in file order.
 
-    ``value`` is the parsed value (lists stay lists); angles also get ``value_deg``. The
+    ``value`` is the parsed value in the row's SI ``unit`` (lists stay lists). The
     ``sources`` mapping itself and the free-text ``name``/``description`` are not rows.
     """
     text = Path(path).read_text()
@@ -82,10 +81,7 @@ def parameter_table(path: str | Path) -> list[dict]:
         source = own or inherited or sources.get(section, "")
         value = yaml.safe_load(yaml.serialize(node))
         unit = parameter_unit(key)
-        row = {"key": key, "value": value, "unit": unit, "source": source}
-        if unit == "rad":
-            row["value_deg"] = np.degrees(np.asarray(value, dtype=float)).round(9).tolist()
-        rows.append(row)
+        rows.append({"key": key, "value": value, "unit": unit, "source": source})
 
     def walk(node, key: str, inherited: str, section: str) -> None:
         if isinstance(node, yaml.MappingNode):
@@ -165,8 +161,8 @@ def model_summary(robot: Robot, urdf_dir: str | Path = "urdf") -> dict:
         "collision_pairs": len(robot.collision_model.collisionPairs),
         "design_warnings": params.design_warnings(),
         "l4_over_R_p": params.geometry.l4 / params.geometry.R_p,
-        "alpha_deg": math.degrees(params.geometry.alpha),
-        "beta_deg": [math.degrees(b) for b in params.redundancy.beta],
+        "alpha_rad": float(params.geometry.alpha),
+        "beta_rad": [float(b) for b in params.redundancy.beta],
         "gripper": params.has_gripper,
         "gripper_A_m": params.gripper.A if params.gripper is not None else None,
         "encoder_counts": params.motor.encoder_counts,
@@ -218,7 +214,7 @@ def write_description(result: DescriptionResult, out: OutputSet) -> None:
     out.write(s["report_files"]["urdf"], result.urdf)
     out.write(s["report_files"]["closures"], result.closures)
     lines = [
-        f"Parameter set `{s['params']}` ({s['description']}), read from `{s['params_file']}`.",
+        f"Parameter set `{s['params']}` ({s['description']}), read from `{Path(s['params_file']).name}`.",
         "",
         "| quantity | value |",
         "|---|---|",
@@ -240,8 +236,8 @@ def write_description(result: DescriptionResult, out: OutputSet) -> None:
     for r in s["parameters"]:
         v = r["value"]
         txt = _fmt_value(v)
-        if "value_deg" in r:
-            txt += f" ({_fmt_value(r['value_deg'])} deg)"
+        if r["unit"] == "rad" and isinstance(v, (int, float, list)) and not isinstance(v, bool):
+            txt += f" ({_fmt_value(np.degrees(np.asarray(v, dtype=float)).round(9).tolist())} deg)"
         src = r["source"].replace("|", "/")
         lines.append(f"| `{r['key']}` | {txt} | {r['unit']} | {src} |")
     out.write("report.md", "\n".join(["## Model", ""] + lines) + "\n")

@@ -203,9 +203,9 @@ def build_report(out: str | Path, options: ReportOptions | None = None, stages: 
 def _controller_cycles_md(summary: dict) -> str:
     rows = []
     for name, rec in summary.get("control", {}).items():
-        c = (rec.get("summary") or {}).get("controller_cycle_us")
-        if rec.get("status") == "ok" and isinstance(c, dict):
-            rows.append(f"| {name} | {c.get('median', '-')} | {c.get('p99', '-')} |")
+        c = rec.get("summary") or {}
+        if rec.get("status") == "ok" and c.get("controller_cycle_median_s") is not None:
+            rows.append(f"| {name} | {1e6 * c['controller_cycle_median_s']:.0f} | {1e6 * c['controller_cycle_p99_s']:.0f} |")
     if not rows:
         return "Controller cycle: not computed (no control simulation ran)."
     return "\n".join(["Controller cycle of the control simulations (us; the paper's period is 500 us):", "",

@@ -440,7 +440,7 @@ class LocusResult:
             "n_touching_points": int(len(b.touching_points)),
             "max_measure_at_touching_points": b.closed_box_min_measure,
             "closed_box_edges": edges,
-            "closed_box_singular_edges": [e["fixed_rad"] | {"free": e["free"]} for e in edges if e["singular_along_whole_edge"]],
+            "closed_box_singular_edges": [{"fixed_rad": e["fixed_rad"], "free": e["free"]} for e in edges if e["singular_along_whole_edge"]],
             "closed_box_corners": corners,
             "closed_box_singular_corners_rad": [c["beta_rad"] for c in corners if c["singular"]],
             "inside_check": {

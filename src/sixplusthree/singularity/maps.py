@@ -128,7 +128,7 @@ class MapResult:
         names = measure_names()
         out.update({
             "measures": measures,
-            "minimum": {"value": float(mins.min()), "at": _point(self, k), "type": names[int(self.nearest_index().data.flat[k])]},
+            "minimum": {"measure": float(mins.min()), "at": _point(self, k), "type": names[int(self.nearest_index().data.flat[k])]},
             "nearest_counts": counts,
             "n_singular": int(np.sum(mins.filled(np.inf) < tolerance)),
             "platform_measures_constant": bool(

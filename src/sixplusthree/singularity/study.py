@@ -274,7 +274,7 @@ def compute_map_study(robot: Robot, options: MapOptions, progress: bool = False)
         if red is not None and red["measures"]:
             s["redundant_beta90_det_J_min"] = red["measures"]["platform.det_J"]["min"]
             s["redundant_beta90_det_J_max"] = red["measures"]["platform.det_J"]["max"]
-            s["redundant_beta90_min_measure"] = red["minimum"]["value"]
+            s["redundant_beta90_min_measure"] = red["minimum"]["measure"]
         summary["nonredundant"] = s
         secs = maps.torsion_sections(scan.axes["torsion_rad"])
         files += ["nonredundant_orientation.csv", "nonredundant_orientation.png"]
@@ -318,7 +318,7 @@ def _map_report(s: dict, opts: MapOptions) -> str:
     ]
     for name, m in s["maps"].items():
         mn = m["minimum"]
-        txt = "-" if mn is None else f"{mn['value']:.4f} ({mn['type']})"
+        txt = "-" if mn is None else f"{mn['measure']:.4f} ({mn['type']})"
         lines.append(f"| {name} | {m['n_reachable']}/{m['n_points']} | {txt} | {m['n_singular']} |")
     lines += ["", "The paper: the redundant robot has no singularity in its workspace at a suitable beta (Sec. VII); "
               "ours: the singular-point counts above.", ""]

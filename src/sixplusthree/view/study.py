@@ -8,6 +8,7 @@ violations of each pose in the summary and ``report.md``.
 
 from __future__ import annotations
 
+import math
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,7 +57,7 @@ class SceneResult:
     lines: list[str] = field(default_factory=list)
 
     def summary(self) -> dict:
-        """``scene_html``, ``position_m``, ``beta_deg``, the ``screenshots`` (pose, rpy_deg, file),
+        """``scene_html``, ``position_m``, ``beta_rad``, the ``screenshots`` (pose, rpy_rad, file),
         the Chromium used (or None) and the ``violations`` per pose."""
         return self.summary_
 
@@ -96,11 +97,11 @@ def compute_scene(robot: Robot, options: SceneStudyOptions, progress: bool = Fal
                 png = Path(tmp) / name
                 screenshot_html(html, png, window=(w, h), chromium=chromium)
                 files[name] = png.read_bytes()
-            shots.append({"pose": label, "rpy_deg": list(rpy), "file": name})
+            shots.append({"pose": label, "rpy_rad": [math.radians(v) for v in rpy], "file": name})
     s = {
         "scene_html": "scene.html",
         "position_m": REFERENCE_POSITION.tolist(),
-        "beta_deg": np.degrees(beta).tolist(),
+        "beta_rad": np.asarray(beta, dtype=float).tolist(),
         "screenshots": shots,
         "chromium": chromium,
         "violations": violations,
@@ -117,7 +118,7 @@ def write_scene(result: SceneResult, out: OutputSet) -> None:
     lines = [
         "## 3D view",
         "",
-        f"The closed-loop robot at p = (0, 0, 350) mm, beta = {tuple(round(b, 1) for b in s['beta_deg'])} deg, drawn by "
+        f"The closed-loop robot at p = (0, 0, 350) mm, beta = ({', '.join(f'{b:.1f}' for b in np.degrees(s['beta_rad']))}) deg, drawn by "
         f"meshcat: [open the interactive scene]({s['scene_html']}) (one self-contained HTML file, no server).",
         "",
     ]
@@ -125,7 +126,7 @@ def write_scene(result: SceneResult, out: OutputSet) -> None:
         lines.append("No screenshot: headless Chromium was not found on this machine.")
     for sh in s["screenshots"]:
         bad = s["violations"][sh["pose"]]
-        rpy = ", ".join(f"{v:g}" for v in sh["rpy_deg"])
+        rpy = ", ".join(f"{math.degrees(v):g}" for v in sh["rpy_rad"])
         lines += [f"![{sh['pose']}, roll-pitch-yaw ({rpy}) deg]({sh['file']})", "",
                   f"{sh['pose']}: " + ("no violation" if not bad else "; ".join(bad)), ""]
     out.write("report.md", "\n".join(lines) + "\n")

@@ -42,7 +42,15 @@ MAX_RAYS = 2_000_000
 class OrientationalOptions:
     """Resolution and choices of the orientational workspace (Sec. VII-B): the platform position (m), one angle step
     (deg) for torsion, azimuth and tilt, a fixed beta (rad) or beta chosen per pose, the non-redundant
-    counterpart, the collision model, the worker count and the march."""
+    counterpart, the collision model, the worker count and the march.
+
+    Example (see :func:`sixplusthree.api.orientational_workspace`):
+
+    >>> s3.OrientationalOptions(step_deg=0.01).validate()
+    Traceback (most recent call last):
+    ...
+    sixplusthree.errors.ParameterError: step 0.01 deg outside [0.1, 45] deg
+    """
     position_m: tuple[float, float, float] = tuple(REFERENCE_POSITION)
     step_deg: float = 1.0  # sigma, phi and theta steps
     beta: tuple[float, float, float] | None = None

@@ -39,7 +39,17 @@ DP_CAP_M = 1.0
 class TranslationalOptions:
     """Resolution and choices of the translational workspace (Sec. VII-A): the h and d_p steps (m), the theta_c step
     (deg), a fixed beta (rad) or beta chosen per pose, the collision model, the worker count and the march
-    (refined or plain)."""
+    (refined or plain).
+
+    Example (a step outside its range is refused with the unit):
+
+    >>> s3.TranslationalOptions(step_m=0.02, step_deg=10.0).dp_step
+    0.02
+    >>> s3.TranslationalOptions(step_m=0.0).validate()
+    Traceback (most recent call last):
+    ...
+    sixplusthree.errors.ParameterError: step 0 outside [0.0001, 0.1] (m)
+    """
     step_m: float = 0.001  # h and d_p step
     dp_step_m: float | None = None  # d_p step alone (None: step_m)
     step_deg: float = 1.0  # theta_c step
