@@ -6,7 +6,9 @@ Each round runs, one after the other in fresh interpreters, the baseline
 ``python -c "import numpy, pinocchio"`` (the floor of any command that computes with Pinocchio),
 ``sixplusthree --help``, ``sixplusthree ik --position-mm 0 0 350 --rpy-deg 0 0 0`` and
 ``sixplusthree singularity check``; the figures are the medians over the rounds and their ratio to
-the baseline's median (the ratio is what survives a busy machine). Before the rounds, one warm-up
+the baseline's median (the ratio is what survives a busy machine), and the median CPU time (user +
+system) of each command with its ratio: on a busy machine the wall time waits for the cores, the CPU
+time is what the command itself costs, close to its wall time on an idle machine. Before the rounds, one warm-up
 run of each command compiles the package's bytecode and fills the description cache
 (``sixplusthree.model.cache``), as on a user's machine after the first command. The load average
 is printed before and after.
@@ -18,6 +20,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -33,10 +36,14 @@ COMMANDS = {
 }
 
 
-def _run(cmd: list[str], env: dict) -> float:
+def _run(cmd: list[str], env: dict) -> tuple[float, float]:
+    """(wall s, CPU s: user + system of the child) of one run."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - t
+    wall = time.perf_counter() - t
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def _load() -> str:
@@ -53,17 +60,25 @@ def main() -> None:
         _run(cmd, env)
     load_before = _load()
     times: dict[str, list[float]] = {name: [] for name in COMMANDS}
+    cpu: dict[str, list[float]] = {name: [] for name in COMMANDS}
     for _ in range(args.repeat):
         for name, cmd in COMMANDS.items():
-            times[name].append(_run(cmd, env))
+            w, c = _run(cmd, env)
+            times[name].append(w)
+            cpu[name].append(c)
     load_after = _load()
-    base = statistics.median(times[next(iter(COMMANDS))])
-    rows = {name: {"median_s": statistics.median(t), "min_s": min(t), "ratio_to_baseline": statistics.median(t) / base}
+    first = next(iter(COMMANDS))
+    base, base_cpu = statistics.median(times[first]), statistics.median(cpu[first])
+    rows = {name: {"median_s": statistics.median(t), "min_s": min(t), "ratio_to_baseline": statistics.median(t) / base,
+                   "cpu_median_s": statistics.median(cpu[name]),
+                   "cpu_ratio_to_baseline": statistics.median(cpu[name]) / base_cpu}
             for name, t in times.items()}
     print(f"python {platform.python_version()}, {os.cpu_count()} cores, {args.repeat} rounds, "
           f"load average {load_before} before, {load_after} after")
+    print("   wall median      wall min  ratio     CPU median  ratio  command")
     for name, r in rows.items():
-        print(f"{r['median_s']:7.3f} s median  {r['min_s']:7.3f} s min  x{r['ratio_to_baseline']:5.2f}  {name}")
+        print(f"{r['median_s']:7.3f} s       {r['min_s']:7.3f} s  x{r['ratio_to_baseline']:5.2f}   "
+              f"{r['cpu_median_s']:7.3f} s  x{r['cpu_ratio_to_baseline']:5.2f}  {name}")
     if args.json:
         from sixplusthree.io import write_atomic
 

@@ -44,7 +44,6 @@ import shutil
 import stat
 import sys
 import tempfile
-import zipfile
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -687,6 +686,8 @@ def png_bytes(fig) -> bytes:
 def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
     """A compressed .npz archive (np.load-compatible) with fixed zip timestamps, entries sorted."""
     buf = io.BytesIO()
+    import zipfile  # only the .npz writer needs it (10 ms of every command's start)
+
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         for name in sorted(arrays):
             arr_buf = io.BytesIO()

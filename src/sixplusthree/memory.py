@@ -18,7 +18,7 @@ to ``LIMIT`` of freed blocks stay mapped.
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
+import sys
 
 #: bytes: blocks up to this size come from the heap, and up to this much freed memory stays
 LIMIT = 256 << 20
@@ -32,13 +32,23 @@ def keep_freed_memory() -> bool:
     global _done
     if _done:
         return True
-    name = ctypes.util.find_library("c")
-    try:
-        libc = ctypes.CDLL(name) if name else None
-        mallopt = libc.mallopt if libc is not None else None
-    except (OSError, AttributeError):
-        mallopt = None
+    # glibc by its soname on Linux: find_library imports ctypes.util and runs ldconfig (~20 ms per command)
+    mallopt = None
+    for find in ((lambda: "libc.so.6") if sys.platform.startswith("linux") else _find_libc, _find_libc):
+        try:
+            name = find()
+            mallopt = ctypes.CDLL(name).mallopt if name else None
+        except (OSError, AttributeError):
+            mallopt = None
+        if mallopt is not None:
+            break
     if mallopt is None:
         return False
     _done = bool(mallopt(_M_MMAP_THRESHOLD, LIMIT)) and bool(mallopt(_M_TRIM_THRESHOLD, LIMIT))
     return _done
+
+
+def _find_libc() -> str | None:
+    import ctypes.util
+
+    return ctypes.util.find_library("c")

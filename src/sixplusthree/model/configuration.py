@@ -26,7 +26,6 @@ import pinocchio as pin
 
 from ..errors import InputError
 from ..geometry import REFERENCE_POSITION
-from ..kinematics.forward_global import select_working, solutions
 from ..kinematics.inverse import BatchIK, IKResult, inverse_kinematics, solve_batch
 from ..kinematics.leg import DEFAULT_BRANCH
 from ..kinematics.velocity import jacobians_from_joints
@@ -136,6 +135,8 @@ def configuration_from_actuated(robot: Robot, actuated: np.ndarray, fivebar: str
     (True, [0.0, 0.0, 0.35])
     """
     geom = robot.geometry
+    from ..kinematics.forward_global import select_working, solutions  # the FK path only (20 ms of the IK's start)
+
     sols, raw = solutions(geom, actuated, fivebar)
     k = select_working(sols, robot.params.redundancy.beta_limits, REFERENCE_POSITION)
     best = sols[k]

@@ -240,7 +240,8 @@ def load_robot(params: RobotParameters | str | Path = "prototype", urdf: str | P
         actuated_v=act_v,
         redundant_q=np.array([model.joints[model.getJointId(n)].idx_q for n in red]),
         redundant_v=np.array([model.joints[model.getJointId(n)].idx_v for n in red]),
-        passive_v=np.setdiff1d(np.arange(model.nv), act_v),
+        # not np.setdiff1d: it imports numpy.ma (30 ms of every command's start)
+        passive_v=np.array(sorted(set(range(model.nv)) - {int(v) for v in act_v}), dtype=np.int64),
         platform_frame=model.getFrameId(data["root"]["frame"]),
         root_joint=model.getJointId(data["root"]["joint"]),
         closure_data=data,
