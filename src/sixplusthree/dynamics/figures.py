@@ -25,10 +25,10 @@ def table_figures(result: TableResult) -> dict[str, bytes]:
     p = tr["position_m"]
     layer = np.abs(p[:, 2] - options.layer_z_m) < 0.5 * options.step_m
     # fig 1: perceived mass on the layer
-    fig = _layer_maps(plt, p[layer], [(tr["perceived_mass"][layer, k], f"perceived mass along {a} (beta held)") for k, a in
+    fig = _layer_maps(plt, p[layer], [(tr["perceived_mass"][layer, k], f"perceived mass along {a}\n(beta held)") for k, a in
                                       enumerate("xyz")], "viridis", "kg")
-    fig.suptitle(f"{name}: z = {options.layer_z_m * 1e3:.0f} mm, Q = I (paper: {PAPER['perceived_mass_xy_kg']:g} kg x-y, {PAPER['perceived_mass_z_kg']:g} kg z)")
-    fig.tight_layout()
+    fig.suptitle(f"{name}: z = {options.layer_z_m * 1e3:.0f} mm, Q = I, the set's beta "
+                 f"(paper: {PAPER['perceived_mass_xy_kg']:g} kg x-y, {PAPER['perceived_mass_z_kg']:g} kg z)")
     figs["fig1_perceived_mass.png"] = png_bytes(fig)
     plt.close(fig)
     # fig 2: static torques
@@ -66,12 +66,11 @@ def table_figures(result: TableResult) -> dict[str, bytes]:
     figs["fig3_leg_model_error.png"] = png_bytes(fig)
     plt.close(fig)
     # fig 4: acceleration capability
-    fig = _layer_maps(plt, p[layer], [(tr["acc_cont"][layer, k], f"max acceleration {label}, continuous torque") for k, label in
+    fig = _layer_maps(plt, p[layer], [(tr["acc_cont"][layer, k], f"max acceleration {label}\n(continuous torque)") for k, label in
                                       ((0, "+x"), (4, "+z"), (5, "-z"))], "plasma", "m/s^2")
-    fig.suptitle(f"{name}, {options.mounting}: from rest, beta held "
+    fig.suptitle(f"{name}, {options.mounting}: z = {options.layer_z_m * 1e3:.0f} mm, Q = I, from rest, the set's beta held "
                  f"(paper: about {PAPER['acceleration_vertical_m_s2']:g} m/s^2 vertical, "
                  f"{PAPER['acceleration_horizontal_m_s2']:g} m/s^2 horizontal)")
-    fig.tight_layout()
     figs["fig4_acceleration.png"] = png_bytes(fig)
     plt.close(fig)
     # fig 5: breakdown
@@ -98,7 +97,7 @@ def table_figures(result: TableResult) -> dict[str, bytes]:
 def _layer_maps(plt, points: np.ndarray, maps: list[tuple[np.ndarray, str]], cmap: str, unit: str):
     """One figure of three square-marker maps over the drawn layer: ``points`` (K, 3) m and, per
     map, the values (K,) in ``unit`` with the panel's title (no colour bar when the layer is empty)."""
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.4), layout="constrained")  # the colour bars keep clear of the titles
     for ax, (values, title) in zip(axes, maps):
         if len(points):
             sc = ax.scatter(points[:, 0] * 1e3, points[:, 1] * 1e3, c=values, cmap=cmap, s=30, marker="s")
