@@ -17,3 +17,34 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+#: One colour per limit that can stop a workspace ray (the limits of Sec. VII-A in the order of
+#: :data:`sixplusthree.model.feasibility.LIMITS`, then the counterpart's type II stop and the end of
+#: the ray's range), so that a limit has the same colour in every figure of every study.
+LIMIT_COLOURS = {
+    "ik": "tab:blue", "platform_z": "tab:brown", "type_I": "tab:red", "s2_s7_angle": "tab:orange",
+    "spherical_range": "tab:green", "beta_range": "tab:purple", "collision": "tab:pink", "type_II": "tab:olive",
+    "max": "tab:gray", "range": "tab:gray",
+}
+
+
+def limit_colour(name: str) -> str:
+    """The colour of the limit ``name`` (:data:`LIMIT_COLOURS`; black for a name not listed)."""
+    return LIMIT_COLOURS.get(str(name), "black")
+
+
+def tilt_polar_axes(ax, r_max_deg: float, labelsize: float | None = None) -> None:
+    """A polar axes of tilt (radius, deg) against azimuth (angle): radial ticks every 45 deg (30 deg
+    below 90) labelled with a degree sign away from the azimuth labels, azimuth ticks every 45 deg."""
+    import numpy as np
+
+    step = 45.0 if r_max_deg > 90.0 else 30.0
+    ticks = np.arange(step, r_max_deg + 1e-9, step)
+    ax.set_rlim(0.0, r_max_deg)
+    ax.set_rticks(ticks)
+    ax.set_yticklabels([f"{t:.0f}°" for t in ticks])
+    ax.set_rlabel_position(67.5)  # between the 45 and 90 deg azimuth labels
+    ax.set_thetagrids(np.arange(0.0, 360.0, 45.0))
+    if labelsize is not None:
+        ax.tick_params(labelsize=labelsize)

@@ -8,10 +8,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..figures import pyplot
+from ..figures import limit_colour, pyplot, tilt_polar_axes
 from ..io import png_bytes
 from .orientational import OrientationalResult
 from .translational import TranslationalResult
+
+
+def _setting(res, position: bool = False) -> str:
+    """What a figure shows, for its title: the parameter set, beta (held at its values, chosen per pose, or the
+    non-redundant counterpart) and, for the orientational study, the platform position."""
+    o = res.options
+    if getattr(o, "counterpart", False):
+        beta = "non-redundant counterpart"
+    elif o.optimise_beta:
+        beta = "beta chosen per pose"
+    else:
+        beta = "beta = (" + ", ".join(f"{b:.0f}" for b in np.degrees(res.beta)) + ") deg"
+    where = f", p = ({', '.join(f'{1e3 * v:g}' for v in o.position_m)}) mm" if position else ""
+    collisions = "no collisions" if (o.ignore_collisions or getattr(o, "counterpart", False)) else f"collision model {o.collision_model}"
+    return f"{res.params_name or 'robot'}{where}, {beta}, {collisions}"
 
 
 def translational_figures(res: TranslationalResult) -> dict[str, bytes]:
@@ -38,7 +53,7 @@ def translational_figures(res: TranslationalResult) -> dict[str, bytes]:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("h (m)")
-    ax.set_title("Translational workspace layers (cf. paper Fig. 3)")
+    ax.set_title(f"Translational workspace layers (cf. paper Fig. 3)\n{_setting(res)}, Q = I", fontsize=10)
     ax.legend(loc="upper left")
     figs["fig3_layers.png"] = png_bytes(fig)
     plt.close(fig)
@@ -52,7 +67,7 @@ def translational_figures(res: TranslationalResult) -> dict[str, bytes]:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("h (m)")
-    ax.set_title("Translational workspace: boundary points of the layers")
+    ax.set_title(f"Translational workspace: boundary points of the layers\n{_setting(res)}, Q = I", fontsize=10)
     figs["translational_volume.png"] = png_bytes(fig)
     plt.close(fig)
     # limiting causes per layer and area
@@ -61,7 +76,7 @@ def translational_figures(res: TranslationalResult) -> dict[str, bytes]:
     bottom = np.zeros(len(res.h))
     for c in causes:
         cnt = (res.stopped_by == c).sum(axis=1)
-        a1.barh(res.h, cnt, left=bottom, height=res.options.step_m, label=c)
+        a1.barh(res.h, cnt, left=bottom, height=res.options.step_m, label=c, color=limit_colour(c))
         bottom += cnt
     a1.set_xlabel("rays")
     a1.set_ylabel("h (m)")
@@ -74,6 +89,7 @@ def translational_figures(res: TranslationalResult) -> dict[str, bytes]:
     a2.set_ylabel("h (m)")
     a2.legend()
     a2.set_title("Layer areas")
+    fig.suptitle(f"{_setting(res)}, Q = I", fontsize=10)
     fig.tight_layout()
     figs["translational_causes.png"] = png_bytes(fig)
     plt.close(fig)
@@ -85,10 +101,12 @@ def translational_figures(res: TranslationalResult) -> dict[str, bytes]:
         for c in causes:
             m = res.stopped_by[j] == c
             if m.any():
-                ax.plot(P[m, 0], P[m, 1], ".", label=c)
+                ax.plot(P[m, 0], P[m, 1], ".", label=c, color=limit_colour(c))
         ax.plot(F[:, 0], F[:, 1], "k-")
         ax.set_aspect("equal")
-        ax.set_title(f"Largest layer, h = {res.h[j] * 1e3:.0f} mm: limit at each ray end")
+        ax.set_title(f"Largest layer, h = {res.h[j] * 1e3:.0f} mm: limit at each ray end\n{_setting(res)}", fontsize=9)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
         ax.legend(fontsize=8)
         figs["translational_largest_layer.png"] = png_bytes(fig)
         plt.close(fig)
@@ -99,7 +117,7 @@ def translational_figures(res: TranslationalResult) -> dict[str, bytes]:
             ax.plot(np.degrees(res.theta), np.degrees(res.beta_at_end[j, :, i]), label=f"beta_{i + 1}")
         ax.set_xlabel("theta_c (deg)")
         ax.set_ylabel("beta chosen at the ray end (deg)")
-        ax.set_title(f"Redundancy used, layer h = {res.h[j] * 1e3:.0f} mm")
+        ax.set_title(f"Redundancy used, layer h = {res.h[j] * 1e3:.0f} mm ({res.params_name})")
         ax.legend()
         figs["translational_beta.png"] = png_bytes(fig)
         plt.close(fig)
@@ -116,10 +134,15 @@ def orientational_figures(res: OrientationalResult) -> dict[str, bytes]:
     tilt = res.max_tilt  # (S, A)
     ok = res.last >= 0
     # Fig. 4: cylindrical plot: radius tilt, angle azimuth, height torsion
-    fig = plt.figure(figsize=(7, 7))
+    fig = plt.figure(figsize=(7.6, 7))
     ax = fig.add_subplot(projection="3d")
     rows = np.nonzero(ok.all(axis=1))[0]
     cmap = plt.get_cmap("viridis")
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    fig.colorbar(ScalarMappable(Normalize(-180, 180), cmap), ax=ax, shrink=0.6, pad=0.1, label="torsion sigma (deg)",
+                 ticks=np.arange(-180, 181, 60))
     for i in rows[:: max(1, rows.size // 60)]:
         t = np.degrees(np.append(tilt[i], tilt[i, :1]))
         ph = np.append(res.phi, res.phi[:1])
@@ -129,7 +152,8 @@ def orientational_figures(res: OrientationalResult) -> dict[str, bytes]:
     ax.set_ylabel("tilt sin(phi) (deg)")
     ax.set_zlabel("torsion sigma (deg)")
     ax.set_zlim(-180, 180)
-    ax.set_title("Orientational workspace: largest tilt (radius) per azimuth,\none curve per torsion (cf. paper Fig. 4)")
+    ax.set_title("Orientational workspace: largest tilt (radius) per azimuth,\none curve per torsion (cf. paper Fig. 4)\n"
+                 + _setting(res, position=True), fontsize=10)
     figs["fig4_orientational.png"] = png_bytes(fig)
     plt.close(fig)
     # Fig. 5: zero-torsion section
@@ -138,8 +162,8 @@ def orientational_figures(res: OrientationalResult) -> dict[str, bytes]:
     ax = fig.add_subplot(projection="polar")
     t0 = np.degrees(np.where(ok[i0], tilt[i0], 0.0))
     ax.plot(np.append(res.phi, res.phi[:1]), np.append(t0, t0[:1]), "b-")
-    ax.set_title("Largest tilt at zero torsion (deg, cf. paper Fig. 5)")
-    ax.set_rlim(0, 180)
+    ax.set_title(f"Largest tilt at zero torsion (deg, cf. paper Fig. 5)\n{_setting(res, position=True)}", fontsize=10)
+    tilt_polar_axes(ax, 180.0)
     figs["fig5_zero_torsion.png"] = png_bytes(fig)
     plt.close(fig)
     # limiting causes map
@@ -148,19 +172,22 @@ def orientational_figures(res: OrientationalResult) -> dict[str, bytes]:
     code = np.zeros(res.stopped_by.shape)
     for n, c in enumerate(causes):
         code[res.stopped_by == c] = n
-    im = ax.pcolormesh(np.degrees(res.phi), np.degrees(res.sigma), code, cmap=plt.get_cmap("tab10", len(causes)), vmin=-0.5,
+    from matplotlib.colors import ListedColormap
+
+    im = ax.pcolormesh(np.degrees(res.phi), np.degrees(res.sigma), code, cmap=ListedColormap([limit_colour(c) for c in causes]), vmin=-0.5,
                        vmax=len(causes) - 0.5, shading="nearest")
     cb = fig.colorbar(im, ax=ax, ticks=range(len(causes)))
     cb.ax.set_yticklabels(causes)
     ax.set_xlabel("tilt azimuth phi (deg)")
     ax.set_ylabel("torsion sigma (deg)")
-    ax.set_title("Limit that stopped each ray")
+    ax.set_title(f"Limit that stopped each ray\n{_setting(res, position=True)}", fontsize=10)
     figs["orientational_causes.png"] = png_bytes(fig)
     plt.close(fig)
     # max tilt map
     fig, ax = plt.subplots(figsize=(8, 5))
     im = ax.pcolormesh(np.degrees(res.phi), np.degrees(res.sigma), np.degrees(np.where(ok, tilt, np.nan)), shading="nearest")
     fig.colorbar(im, ax=ax, label="largest tilt (deg)")
+    ax.set_title(f"Largest tilt per torsion and azimuth\n{_setting(res, position=True)}", fontsize=10)
     ax.set_xlabel("tilt azimuth phi (deg)")
     ax.set_ylabel("torsion sigma (deg)")
     figs["orientational_tilt_map.png"] = png_bytes(fig)
@@ -171,7 +198,7 @@ def orientational_figures(res: OrientationalResult) -> dict[str, bytes]:
             ax.plot(np.degrees(res.phi), np.degrees(res.beta_at_end[i0, :, i]), label=f"beta_{i + 1}")
         ax.set_xlabel("tilt azimuth phi (deg)")
         ax.set_ylabel("beta chosen at the largest tilt (deg)")
-        ax.set_title("Redundancy used, zero torsion")
+        ax.set_title(f"Redundancy used, zero torsion ({res.params_name})")
         ax.legend()
         figs["orientational_beta.png"] = png_bytes(fig)
         plt.close(fig)
