@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from ..figures import tilt_polar_axes
 from .locus import LocusResult, locus_triangles
 from .maps import TYPE_NAMES, MapResult, torsion_sections
 from .measures import set_two_det
@@ -18,7 +19,7 @@ from .nonredundant import NonRedundantMap
 
 # --------------------------------------------------------------------------- Fig. 7
 def plot_locus(res: LocusResult, elev: float = 22.0, azim: float = -60.0):
-    """Fig. 7: the locus surface in (beta_1, beta_2, beta_3) (rad), coloured by beta_3, the free
+    """Fig. 7: the locus surface in (beta_1, beta_2, beta_3) (drawn in deg), coloured by beta_3, the free
     box in blue and the touching points in red. Returns a matplotlib Figure (Agg, no pyplot)."""
     from matplotlib import colormaps
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -28,27 +29,27 @@ def plot_locus(res: LocusResult, elev: float = 22.0, azim: float = -60.0):
     fig = Figure(figsize=(7.0, 6.2), dpi=110)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(111, projection="3d")
-    T = locus_triangles(res.n_grid, res.phi)
-    colours = colormaps["viridis"](T[:, :, 2].mean(axis=1) / math.pi)
+    T = np.degrees(locus_triangles(res.n_grid, res.phi))  # the axes in deg, as the title and the paper
+    colours = colormaps["viridis"](T[:, :, 2].mean(axis=1) / 180.0)
     colours[:, 3] = 0.45
     ax.add_collection3d(Poly3DCollection(T, facecolors=colours, edgecolors="none", linewidths=0.0))
-    lo, hi = res.box.low, res.box.high
+    lo, hi = math.degrees(res.box.low), math.degrees(res.box.high)
     c = np.array([[lo, lo, lo], [hi, lo, lo], [hi, hi, lo], [lo, hi, lo], [lo, lo, hi], [hi, lo, hi], [hi, hi, hi], [lo, hi, hi]])
     for a, b in [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]:
         ax.plot(*zip(c[a], c[b]), color="tab:blue", linewidth=2.0)
-    tp = res.box.touching_points
+    tp = np.degrees(res.box.touching_points)
     if len(tp):
         ax.scatter(tp[:, 0], tp[:, 1], tp[:, 2], color="tab:red", s=5, depthshade=False)
-    ax.set_xlim(0, math.pi)
-    ax.set_ylim(0, math.pi)
-    ax.set_zlim(0, math.pi)
-    ax.set_xlabel(r"$\beta_1$ (rad)")
-    ax.set_ylabel(r"$\beta_2$ (rad)")
-    ax.set_zlabel(r"$\beta_3$ (rad)")
+    for set_lim, set_ticks in ((ax.set_xlim, ax.set_xticks), (ax.set_ylim, ax.set_yticks), (ax.set_zlim, ax.set_zticks)):
+        set_lim(0, 180)
+        set_ticks(np.arange(0, 181, 30))
+    ax.set_xlabel(r"$\beta_1$ (deg)")
+    ax.set_ylabel(r"$\beta_2$ (deg)")
+    ax.set_zlabel(r"$\beta_3$ (deg)")
     ax.view_init(elev=elev, azim=azim)
     ax.set_title(
         "Set-two singularity locus (independent of the platform pose)\n"
-        f"largest symmetric free box ({math.degrees(lo):.2f}, {math.degrees(hi):.2f}) deg per axis (blue), "
+        f"largest symmetric free box ({lo:.2f}, {hi:.2f}) deg per axis (blue), "
         "touching points (red)",
         fontsize=8.5,
     )
@@ -173,7 +174,7 @@ def plot_orientational(m: MapResult, sections: list[int] | None = None):
             d = np.ma.concatenate([d, d[:1]], axis=0) if len(az) > 1 else d
             ims[row] = ax.pcolormesh(az_c, np.degrees(tl), d.T, shading="nearest", **kw)
             ax.set_title(f"torsion {math.degrees(tors[k]):.0f} deg", fontsize=9)
-            ax.tick_params(labelsize=6)
+            tilt_polar_axes(ax, float(np.degrees(tl.max())) if len(tl) else 90.0, labelsize=6)
     _colorbars(fig, gs, n, ims)
     p = m.fixed.get("p_m", [0, 0, 0])
     fig.suptitle(
@@ -208,7 +209,7 @@ def plot_nonredundant(scan: NonRedundantMap, sections: list[int], redundant_min:
             A, T = np.meshgrid(az_c, np.degrees(tl), indexing="ij")
             ax.contour(A, T, d, levels=[0.0], colors="k", linewidths=1.2)
         ax.set_title(f"torsion {math.degrees(tors[k]):.0f} deg", fontsize=9)
-        ax.tick_params(labelsize=6)
+        tilt_polar_axes(ax, float(np.degrees(tl.max())) if len(tl) else 90.0, labelsize=6)
     cb = fig.colorbar(im, cax=fig.add_subplot(gs[0, n]))
     cb.set_label("signed normalised det J_nr", fontsize=8)
     cb.ax.tick_params(labelsize=7)
