@@ -34,16 +34,32 @@ def scenario_figures(res) -> dict:
     figs = {}
     t = res.t
     p0 = res.position[0]
-    fig, ax = _fig(f"{res.name}: end-effector displacement (Fig. 15)")
+    who = res.summary.get("params", "") if isinstance(getattr(res, "summary", None), dict) else ""
+    target = "reference" if res.reference is not None else "hand target"
+    if res.target is not None:
+        # the target lies within a millimetre of the robot: drawn in black on top, and the difference below
+        fig, (ax, ax_d) = plt.subplots(2, 1, figsize=(7.0, 5.0), dpi=110, sharex=True, height_ratios=[2, 1])
+        ax.set_title(f"{res.name} ({who}): end-effector displacement (Fig. 15)", fontsize=10)
+        ax.grid(True, lw=0.3)
+        ax_d.grid(True, lw=0.3)
+        _shade_guidance(ax_d, res)
+    else:
+        fig, ax = _fig(f"{res.name} ({who}): end-effector displacement (Fig. 15)")
     _shade_guidance(ax, res)
     for k, (ax_name, c) in enumerate(zip("xyz", ("C0", "C1", "C2"))):
-        ax.plot(t, (res.position[:, k] - p0[k]) * 1e3, c, lw=1.0, label=ax_name)
-        if res.target is not None:
-            ax.plot(t, (res.target[:, k] - p0[k]) * 1e3, c, lw=0.6, ls="--")
-    ax.set_xlabel("t (s)")
+        ax.plot(t, (res.position[:, k] - p0[k]) * 1e3, c, lw=1.6, label=f"robot {ax_name}")
+    if res.target is not None:
+        for k, (ax_name, c) in enumerate(zip("xyz", ("C0", "C1", "C2"))):
+            ax.plot(t, (res.target[:, k] - p0[k]) * 1e3, "k", lw=0.8, ls="--", zorder=3,
+                    label=f"{target} (all axes)" if k == 0 else None)
+            ax_d.plot(t, (res.position[:, k] - res.target[:, k]) * 1e3, c, lw=1.0, label=ax_name)
+        ax_d.set_ylabel(f"robot - {target}\n(mm)", fontsize=8)
+        ax_d.set_xlabel("t (s)")
+        ax_d.legend(fontsize=7, ncol=3)
+    else:
+        ax.set_xlabel("t (s)")
     ax.set_ylabel("displacement (mm)")
-    ax.legend(fontsize=8, title="solid: robot, dashed: " + ("reference" if res.reference is not None else "hand target"),
-              title_fontsize=7)
+    ax.legend(fontsize=8, title="grey: user guidance mode" if np.any(res.mode == USER_GUIDANCE) else None, title_fontsize=7)
     figs["fig15_displacement.png"] = fig
 
     fig, ax = _fig(f"{res.name}: redundant angles beta_i (Fig. 16)")
@@ -81,12 +97,23 @@ def scenario_figures(res) -> dict:
         ax.set_xlabel("t (s)")
         figs["tracking_error.png"] = fig
 
-    fig, ax = _fig(f"{res.name}: motor torques")
-    for j in range(9):
-        ax.plot(t, res.tau[:, j], lw=0.7, label=f"tau_{j // 3 + 1}{j % 3 + 1}")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("N m")
-    ax.legend(fontsize=6, ncol=3)
+    # nine torques: one panel per leg, the command faint and its 50 ms moving mean on top (the encoder quantisation
+    # makes the command noisy)
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 6.0), dpi=110, sharex=True)
+    n = max(1, int(round(0.05 / (t[1] - t[0])))) if len(t) > 1 else 1
+    kernel = np.ones(n) / n
+    for leg, ax in enumerate(axes):
+        for m in range(3):
+            j = 3 * leg + m
+            ax.plot(t, res.tau[:, j], f"C{m}", lw=0.5, alpha=0.2)
+            mean = np.convolve(res.tau[:, j], kernel, mode="same") if len(t) >= n else res.tau[:, j]
+            ax.plot(t, mean, f"C{m}", lw=1.2, label=f"tau_{leg + 1}{m + 1}")
+        ax.set_ylabel(f"leg {leg + 1} (N m)", fontsize=8)
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=7, ncol=3, loc="upper right")
+    axes[0].set_title(f"{res.name} ({who}): motor torques (faint: command, bold: {1e3 * n * (t[1] - t[0]) if len(t) > 1 else 0:.0f} ms "
+                      "moving mean)", fontsize=10)
+    axes[-1].set_xlabel("t (s)")
     figs["torques.png"] = fig
     for f in figs.values():
         f.tight_layout()
