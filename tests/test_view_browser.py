@@ -27,6 +27,13 @@ MOTOR_ORANGE = (0.85, 0.45, 0.10)
 HIGHLIGHT_MAGENTA = (1.0, 0.0, 1.0)
 
 
+def _scene_only(img: np.ndarray) -> np.ndarray:
+    """The picture with the colour key (lower left, with a magenta and a blue swatch of its own) painted white."""
+    out = img.copy()
+    out[-200:, :460] = 255
+    return out
+
+
 @pytest.fixture(scope="module")
 def shots(tmp_path_factory):
     """Screenshots through the command line (in process): reference, a 60 deg tilt, a colliding torsion."""
@@ -44,7 +51,7 @@ def shots(tmp_path_factory):
         with contextlib.redirect_stdout(io.StringIO()) as stdout:
             assert main(["view", *extra, "--png", str(png)]) == 0
         assert f"wrote {png}" in stdout.getvalue()
-        out[name] = (load_rgb(png), stdout.getvalue())
+        out[name] = (_scene_only(load_rgb(png)), stdout.getvalue())
     return out
 
 
@@ -67,6 +74,18 @@ def test_two_poses_give_different_pictures(shots):
     ya = np.argwhere(np.all(np.abs(a - np.array(PLATFORM_BLUE) * 255) < 60, axis=-1)).mean(axis=0)
     yb = np.argwhere(np.all(np.abs(b - np.array(PLATFORM_BLUE) * 255) < 60, axis=-1)).mean(axis=0)
     assert np.linalg.norm(ya - yb) > 10
+
+
+def test_the_picture_carries_the_colour_key(tmp_path):
+    """The legend of the view's colours is drawn in the lower left corner: its magenta swatch is there."""
+    from sixplusthree.cli import main
+
+    png = tmp_path / "key.png"
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["view", "--png", str(png)]) == 0
+    img = load_rgb(png)
+    assert colour_pixel_count(img[-200:, :460], HIGHLIGHT_MAGENTA) > 50
+    assert colour_pixel_count(_scene_only(img), HIGHLIGHT_MAGENTA) == 0
 
 
 def test_colliding_links_are_highlighted(shots):

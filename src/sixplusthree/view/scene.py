@@ -459,8 +459,42 @@ class RobotScene:
         return anim
 
     def static_html(self) -> str:
-        """The scene (and its animation, if sent) as one self-contained HTML document."""
-        return self.vis.static_html()
+        """The scene (and its animation, if sent) as one self-contained HTML document, with the legend of its colours
+        (:func:`legend_html`) in the lower left corner."""
+        page = self.vis.static_html()
+        legend = legend_html(self.options)
+        return page.replace("</body>", legend + "</body>", 1) if "</body>" in page else page + legend
+
+
+def legend_html(options: SceneOptions) -> str:
+    """The colour key of a scene as an HTML block: the Plücker lines' closeness scale (red 0 singular, yellow,
+    green 1 far), the magenta sleeves of offending links, the frame triads and the ground grid; only what the
+    scene draws."""
+    def swatch(colour: str) -> str:
+        return f'<span style="display:inline-block;width:1.6em;height:0.55em;background:{colour};margin-right:0.4em"></span>'
+
+    def rgb(c: float) -> str:
+        return "rgb(" + ",".join(str(int(round(255 * v))) for v in ov.closeness_colour(c)) + ")"
+
+    rows = []
+    if options.plucker:
+        ramp = ", ".join(rgb(c) for c in (0.0, 0.25, 0.5, 0.75, 1.0))
+        rows.append('<div><b>Plücker lines</b> (Sec. IV): closeness to the singularity</div>'
+                    f'<div><span style="display:inline-block;width:9em;height:0.6em;background:linear-gradient(to right, {ramp})">'
+                    '</span></div><div style="display:flex;justify-content:space-between;width:9em">'
+                    '<span>0 singular</span><span>1 far</span></div>')
+    if options.violations:
+        magenta = f"#{HIGHLIGHT_COLOUR:06X}"
+        rows.append(f"<div>{swatch(magenta)}link colliding or outside a limit</div>")
+    if options.frames:
+        rows.append(f"<div>{swatch('#E02020')}x {swatch('#20B040')}y {swatch('#2050E0')}z: base and platform frames</div>")
+    if options.ground:
+        rows.append(f"<div>{swatch('#B8BCC4')}ground grid, 10 cm</div>")
+    if not rows:
+        return ""
+    return ('<div id="sixplusthree-legend" style="position:fixed;left:12px;bottom:12px;z-index:10;padding:6px 9px;'
+            'background:rgba(255,255,255,0.88);border:1px solid #c8ccd2;border-radius:4px;'
+            'font:12px/1.45 system-ui,sans-serif;color:#1d232a">' + "".join(rows) + "</div>")
 
 
 def _triad(node, length: float, radius: float) -> None:
