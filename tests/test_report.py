@@ -295,7 +295,7 @@ def test_verdicts_only_on_what_the_run_computed_for_its_own_set():
     rows = {r["id"]: r for r in compare(summary, "prototype")}
     for cid in ("force_z", "perceived_z_sim", "amplitude_z", "acc_user_z", "force_xy", "perceived_xy_sim"):
         assert rows[cid]["ours_text"] == NOT_RUN and rows[cid]["verdict"] == "", cid
-    assert "stroke_run" in rows["force_z"]["reason"]
+    assert rows["force_z"]["reason"] == "this mode drives no z stroke"
     assert rows["torsion_span"]["ours_text"] == "221.0" and rows["torsion_span"]["verdict"].startswith("not graded")
     assert rows["counterpart_tilt"]["ours_text"] == "41.0" and rows["counterpart_tilt"]["verdict"] == ""
     assert rows["reflected_held"]["verdict"] == rows["reflected_free"]["verdict"] == ""

@@ -35,3 +35,19 @@ def test_results_first_stages_last():
 def test_the_intro_names_no_absolute_path():
     intro = _doc()[0]["md"]
     assert str(BUILDER) not in intro and "`prototype.yaml`" in intro
+
+
+def test_the_key_figures_follow_the_headline_table_and_the_contents_follow_them():
+    blocks = _doc()
+    assert "key_figures" not in [b.get("id") for b in blocks]  # no stage drew one
+    meta = {"params": "prototype", "params_file": "prototype.yaml", "mode": "tiny", "version": "0.1.0", "elapsed_s": 1.0,
+            "generated": "2026-12-21T12:00:00+00:00", "n_cached": 0, "title": "sixplusthree report: prototype"}
+    stage = {"section": "workspace", "name": "orientational", "title": "Ori", "status": "ok", "elapsed_s": 1.0,
+             "cached": False, "error": None, "heading": "Orientational workspace", "md": "body",
+             "mapping": {"fig4_orientational.png": "figures/workspace-orientational/fig4_orientational.png"}}
+    blocks = document(meta, [{"key": "workspace", "title": "Workspaces", "intro": "", "stages": [stage]}], [])
+    assert [b.get("id") for b in blocks][:3] == [None, "paper_comparison", "key_figures"]
+    md = to_markdown(blocks)
+    assert "[![Fig. 4: orientational workspace](figures/workspace-orientational/fig4_orientational.png)]" \
+           "(#workspace-orientational)" in md
+    assert md.index("## Paper vs ours") < md.index("## Key figures") < md.index("## Contents") < md.index("## Workspaces")

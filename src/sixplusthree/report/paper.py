@@ -242,6 +242,14 @@ def _verdict(check, v) -> tuple[str, str]:
     return "", ""
 
 
+def _not_run_reason(missing: list[str]) -> str:
+    """Why a claim's run did not happen, in words: ``this mode drives no y stroke``."""
+    strokes = [p.rsplit(".", 1)[-1] for p in missing if ".stroke_run." in p]
+    if strokes and len(strokes) == len(missing):
+        return f"this mode drives no {' or '.join(strokes)} stroke"
+    return "this mode does not run " + ", ".join(missing)
+
+
 def compare(summary: dict, params_name: str, claims=CLAIMS) -> list[dict]:
     """Rows of the paper-vs-ours table for a report summary of parameter set ``params_name``."""
     rows = []
@@ -262,8 +270,7 @@ def compare(summary: dict, params_name: str, claims=CLAIMS) -> list[dict]:
         }
         missing = [r for r in c.requires if lookup(summary, r)[0] is not True] if reason is None else []
         if missing:
-            row.update({"ours": None, "ours_text": NOT_RUN, "reason": f"{', '.join(missing)} is not true in this run",
-                        "verdict": ""})
+            row.update({"ours": None, "ours_text": NOT_RUN, "reason": _not_run_reason(missing), "verdict": ""})
         elif reason is not None or value is None:
             row.update({"ours": None, "ours_text": NOT_COMPUTED, "reason": reason or "no value", "verdict": ""})
         else:

@@ -37,6 +37,7 @@ h1 { font-size: 1.9em; margin-top: 0; } h2 { border-bottom: 2px solid var(--line
 h3 { margin-top: 1.8em; } h4 { margin-top: 1.4em; }
 a { color: var(--accent); }
 img { max-width: 100%; height: auto; border: 1px solid var(--line); border-radius: 4px; margin: 0.4em 0; }
+#key_figures + p img { width: 32%; margin-right: 0.6%; vertical-align: top; }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 14px; width: 100%; }
 td { overflow-wrap: break-word; }
 th, td { border: 1px solid var(--line); padding: 0.3em 0.6em; text-align: left; vertical-align: top; }
@@ -174,6 +175,29 @@ def paper_table_markdown(rows: list[dict]) -> str:
     return "\n".join(out) + "\n"
 
 
+#: The figures shown under the headline table, when their stage ran: (section, stage, file, caption).
+KEY_FIGURES = (
+    ("workspace", "translational", "fig3_layers.png", "Fig. 3: translational workspace"),
+    ("workspace", "orientational", "fig4_orientational.png", "Fig. 4: orientational workspace"),
+    ("workspace", "orientational", "fig5_zero_torsion.png", "Fig. 5: largest tilt at zero torsion"),
+    ("singularity", "locus", "locus.png", "Fig. 7: set-two locus and the free box"),
+    ("dynamics", "table", "fig1_perceived_mass.png", "perceived mass over a layer"),
+    ("control", "interaction", "fig15_displacement.png", "Fig. 15: the simulated interaction"),
+)
+
+
+def key_figures_markdown(sections: list[dict]) -> str:
+    """The key figures (:data:`KEY_FIGURES`) of the stages that ran, each linking to its stage, or "" for none."""
+    where = {(st["section"], st["name"]): st for s in sections for st in s["stages"] if st.get("status") == "ok"}
+    out = []
+    for section, name, file, caption in KEY_FIGURES:
+        st = where.get((section, name))
+        target = (st or {}).get("mapping", {}).get(file)
+        if target:
+            out.append(f"[![{caption}]({target})](#{section}-{name})")
+    return "\n".join(out) + "\n" if out else ""
+
+
 def document(meta: dict, sections: list[dict], paper_rows: list[dict]) -> list[dict]:
     """The report as blocks: ``{"kind": "intro"|"section"|"stage"|"paper", ...}`` with Markdown text;
     both renderers walk the same list, so the two files carry the same content."""
@@ -190,6 +214,9 @@ def document(meta: dict, sections: list[dict], paper_rows: list[dict]) -> list[d
     ]
     blocks.append({"kind": "intro", "title": meta["title"], "md": "\n".join(intro) + "\n"})
     blocks.append({"kind": "paper", "id": "paper_comparison", "title": "Paper vs ours", "md": paper_table_markdown(paper_rows)})
+    key = key_figures_markdown(sections)
+    if key:
+        blocks.append({"kind": "paper", "id": "key_figures", "title": "Key figures", "md": key})
     for s in sections:
         blocks.append({"kind": "section", "id": s["key"], "title": s["title"], "md": s.get("intro", "")})
         for st in s["stages"]:
@@ -213,9 +240,13 @@ def to_markdown(blocks: list[dict]) -> str:
             toc.append(f"- [{b['title']}](#{slug(b['title'])})")
         elif b["kind"] == "stage":
             toc.append(f"  - [{b['title']}](#{b['id']})")
+    toc_done = False
     for b in blocks:
+        if b["kind"] == "section" and not toc_done:  # the contents follow the results (the headline table first)
+            out += ["\n".join(toc), ""]
+            toc_done = True
         if b["kind"] == "intro":
-            out += [f"# {b['title']}", "", b["md"], "\n".join(toc), ""]
+            out += [f"# {b['title']}", "", b["md"]]
         elif b["kind"] in ("section", "paper"):
             out += [f"## {b['title']}", "", b["md"], ""]
         else:
