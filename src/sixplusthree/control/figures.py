@@ -143,7 +143,8 @@ def report_markdown(res, figure_names: list[str]) -> str:
              f"{_fmt(s['tracking_error_max_m'], 1e3, 'mm')} | - |",
              f"| orientation error max | {_fmt(s['orientation_error_max_rad'], 180 / math.pi, 'deg')} | - |",
              f"| loop drift max | {_fmt(s['loop_drift_max_m'], 1.0, 'm')} | - |",
-             f"| beta range | {_fmt(s['beta_range_rad'], 180 / math.pi, 'deg', 4)} | near 90 deg (Fig. 16) |",
+             f"| beta range | {math.degrees(s['beta_range_rad'][0]):.1f} to {math.degrees(s['beta_range_rad'][1]):.1f} deg "
+             "| near 90 deg (Fig. 16) |",
              f"| mode switches | {s['mode_switches']} | - |",
              f"| peak user force | {_fmt(s['peak_force_n'], 1.0, 'N')} | < 6 N (x, y), < 8 N (z) |",
              f"| perceived mass (fit F = m a + F0) | {_fmt(s['perceived_mass_kg'], 1.0, 'kg')} | 0.5 (x, y), 0.35 (z) kg |",

@@ -181,7 +181,7 @@ CLAIMS: tuple[Claim, ...] = (
           "prototype", ("control.interaction.peak_acceleration_m_s2.z",), "m/s^2", fmt="{:.1f}",
           requires=("control.interaction.stroke_run.z",)),
     Claim("beta_held", "redundant angles during the interaction", "close to 90 deg (Fig. 16)", "Sec. XI, Fig. 16",
-          "prototype", ("control.interaction.beta_range_rad",), "deg", derive=lambda v: f"[{_deg(v[0]):.1f}, {_deg(v[1]):.1f}]",
+          "prototype", ("control.interaction.beta_range_rad",), "deg", derive=lambda v: f"{_deg(v[0]):.1f} to {_deg(v[1]):.1f}",
           fmt="{}"),
     Claim("rate", "controller rate", "2 kHz (T_s = 0.5 ms)", "Sec. XI", "prototype",
           ("control.trajectory.rate_hz", "control.interaction.rate_hz"), "Hz", fmt="{:.0f}", kind="input",

@@ -144,7 +144,9 @@ def stage_markdown(rec: dict, study_md: str | None, mapping: dict[str, str]) -> 
     if extra:
         body += ["Further figures of this stage:", ""]
         body += [f"![{Path(f).stem}]({mapping[f]})\n" for f in extra]
-    files = [f for f in sorted(mapping) if not mapping[f].startswith("figures/") and f != "report.md" and f not in used]
+    # the study's data files; not its output marker (a dot file that records the command line)
+    files = [f for f in sorted(mapping) if not mapping[f].startswith("figures/") and f != "report.md" and f not in used
+             and not Path(f).name.startswith(".")]
     if files:
         body += ["Files: " + ", ".join(f"[{f}]({mapping[f]})" for f in files), ""]
     return heading, "\n".join(body)
