@@ -200,6 +200,12 @@ def key_figures_markdown(sections: list[dict]) -> str:
     return "\n".join(out) + "\n" if out else ""
 
 
+def _when(iso: str) -> str:
+    """``2026-12-21T18:01:05+00:00`` as ``2026-12-21 18:01 UTC`` (other text unchanged)."""
+    m = re.match(r"(\d{4}-\d\d-\d\d)T(\d\d:\d\d)(?::\d\d(?:\.\d+)?)?\+00:00$", str(iso))
+    return f"{m.group(1)} {m.group(2)} UTC" if m else str(iso)
+
+
 def document(meta: dict, sections: list[dict], paper_rows: list[dict]) -> list[dict]:
     """The report as blocks: ``{"kind": "intro"|"section"|"stage"|"paper", ...}`` with Markdown text;
     both renderers walk the same list, so the two files carry the same content."""
@@ -209,7 +215,7 @@ def document(meta: dict, sections: list[dict], paper_rows: list[dict]) -> list[d
     params_file = Path(str(meta["params_file"])).name  # the file's name: the builder's paths mean nothing to a reader
     intro = [
         f"Parameter set **{meta['params']}** (`{params_file}`), {meta['mode']} mode, sixplusthree "
-        f"{meta['version']}; built in {meta['elapsed_s']:.1f} s on {meta['generated']}. "
+        f"{meta['version']}; built in {meta['elapsed_s']:.0f} s on {_when(meta['generated'])}. "
         f"{ok} of {n} stages ran ({meta['n_cached']} from the cache); the table below gives every number the "
         "paper states beside ours, the sections follow, and the stages with their times close the page.",
         "",
