@@ -235,7 +235,8 @@ def _verdict(check, v) -> tuple[str, str]:
         dev = (v - ref) / abs(ref)
         side = "above" if dev > 0 else "below"
         ok = abs(v - ref) <= check[2] * abs(ref)
-        return ("agrees" if ok else "differs"), f"{abs(dev):.0%} {side} {ref:g}; within {check[2]:.0%} agrees"
+        off = f"{abs(dev):.0%} {side} {ref:g}" if abs(dev) >= 0.005 else f"within 0.5% of {ref:g}"
+        return ("agrees" if ok else "differs"), f"{off}; within {check[2]:.0%} agrees"
     if op == "in":
         ok = ref - check[3] <= v <= check[2] + check[3]
         return ("agrees" if ok else "differs"), f"{'inside' if ok else 'outside'} [{ref:g}, {check[2]:g}] +- {check[3]:g}"

@@ -38,6 +38,7 @@ h3 { margin-top: 1.8em; } h4 { margin-top: 1.4em; }
 a { color: var(--accent); }
 img { max-width: 100%; height: auto; border: 1px solid var(--line); border-radius: 4px; margin: 0.4em 0; }
 #key_figures + p img { width: 32%; margin-right: 0.6%; vertical-align: top; }
+#paper_comparison + p + table { font-size: 13px; } small { color: var(--muted); }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 14px; width: 100%; }
 td { overflow-wrap: break-word; }
 th, td { border: 1px solid var(--line); padding: 0.3em 0.6em; text-align: left; vertical-align: top; }
@@ -158,11 +159,13 @@ def _md_table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def paper_table_markdown(rows: list[dict]) -> str:
-    """The paper-vs-ours table as Markdown rows (quantity, paper, ours, verdict)."""
+    """The paper-vs-ours table as Markdown rows (quantity with its note, paper, where and the paper's robot, kind,
+    ours, verdict with its reason)."""
     out = [
-        "Every number the paper states about the robot, beside ours. *Paper's robot*: the set the paper's number is "
-        "about (Sec. VII's workspace study or the prototype of Sec. IX-XI); ours are of this report's set. "
-        "*Input*: a number we take from the paper; *result*: computed by a study of this report.",
+        "Every number the paper states about the robot, beside ours. *Where*: the paper's section and the set its "
+        "number is about (Sec. VII's workspace study, `paper_workspace`, or the prototype of Sec. IX-XI); ours are of "
+        "this report's set. *Input*: a number we take from the paper; *result*: computed by a study of this report; "
+        "*model*, *context*: shown, not graded.",
         "",
     ]
     table = []
@@ -170,10 +173,10 @@ def paper_table_markdown(rows: list[dict]) -> str:
         ours = r["ours_text"] + (f" {r['unit']}" if r["ours"] is not None and r["unit"] else "")
         if r["ours"] is None:
             ours += f" ({r['reason']})" if r.get("reason") else ""
-        note = r["note"]
-        table.append([r["quantity"], r["paper"], r["where"], r["paper_robot"], r["kind"], ours, verdict_text(r),
-                      note or ""])
-    out += _md_table(["quantity", "paper", "where", "paper's robot", "kind", "ours", "verdict", "note"], table)
+        quantity = r["quantity"] + (f" <br><small>{r['note']}</small>" if r.get("note") else "")
+        where = r["where"] + ("" if r["paper_robot"] in ("-", "") else f"; {r['paper_robot']}")
+        table.append([quantity, r["paper"], where, r["kind"], ours, verdict_text(r)])
+    out += _md_table(["quantity", "paper", "where", "kind", "ours", "verdict"], table)
     return "\n".join(out) + "\n"
 
 
