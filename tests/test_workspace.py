@@ -199,3 +199,14 @@ def test_refined_march_equals_plain_with_the_full_collision_model(robot_proto):
         np.testing.assert_array_equal(a.stopped_by, b.stopped_by)
         assert a.pairs == b.pairs and a.anomalies == 0 and a.evaluations < b.evaluations
         assert (b.stopped_by == "collision").sum() > 20
+
+
+def test_every_limit_has_one_colour_in_every_figure():
+    """The limits that stop a ray keep one colour across the translational and orientational figures."""
+    from sixplusthree.figures import LIMIT_COLOURS, limit_colour
+    from sixplusthree.model.feasibility import LIMITS
+
+    assert set(LIMITS) | {"type_II"} <= set(LIMITS_COLOURED := LIMIT_COLOURS)
+    named = [limit_colour(n) for n in (*LIMITS, "type_II")]
+    assert len(set(named)) == len(named)  # distinct
+    assert limit_colour("not a limit") == "black" and LIMITS_COLOURED["max"] == LIMITS_COLOURED["range"]
