@@ -235,8 +235,11 @@ def _verdict(check, v) -> tuple[str, str]:
         dev = (v - ref) / abs(ref)
         side = "above" if dev > 0 else "below"
         ok = abs(v - ref) <= check[2] * abs(ref)
-        off = f"{abs(dev):.0%} {side} {ref:g}" if abs(dev) >= 0.005 else f"within 0.5% of {ref:g}"
-        return ("agrees" if ok else "differs"), f"{off}; within {check[2]:.0%} agrees"
+        if dev == 0:
+            off = f"equal to {ref:g}"
+        else:
+            off = f"{abs(dev):.0%} {side} {ref:g}" if abs(dev) >= 0.005 else f"{100 * abs(dev):.2g}% {side} {ref:g}"
+        return ("agrees" if ok else "differs"), f"{off}; within {100 * check[2]:g}% agrees"
     if op == "in":
         ok = ref - check[3] <= v <= check[2] + check[3]
         return ("agrees" if ok else "differs"), f"{'inside' if ok else 'outside'} [{ref:g}, {check[2]:g}] +- {check[3]:g}"
