@@ -36,9 +36,11 @@ def _deg(v, digits=0) -> str:
     return _fmt(None if v is None else float(np.degrees(v)), " deg", digits)
 
 
-def _counts(c: dict) -> str:
-    """A block of counts as text: ``ik 216, collision 12`` (largest first)."""
-    return ", ".join(f"{k} {v}" for k, v in sorted(c.items(), key=lambda kv: -kv[1])) or "none"
+def _counts_table(columns: dict[str, dict]) -> list[str]:
+    """Blocks of counts (limit -> rays) as one Markdown table: a row per limit (most rays first), a column per block."""
+    names = sorted({k for c in columns.values() for k in c}, key=lambda k: -sum(c.get(k, 0) for c in columns.values()))
+    head = ["| limit that stopped the ray | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
+    return head + [f"| {k} | " + " | ".join(str(c.get(k, 0)) for c in columns.values()) + " |" for k in names]
 
 
 def _heights(runs: list[list[float]]) -> str:
@@ -81,7 +83,9 @@ def translational_report(params_name: str, s: dict, figs: list[str]) -> str:
         f"| largest layer area | {s['max_area_m2'] * 1e4:.0f} cm^2 | not stated |",
         f"| convex layers (tolerance {s['convex_tolerance_m'] * 1e3:g} mm) | {s['convex_layers']} of {s['convex_layers'] + s['nonconvex_layers']} | convex for alpha = 180 deg |",
         "",
-        f"Convex heights: {_heights(s['convex_heights_m'])}. Rays stopped by (rays per limit): {_counts(s['stopped_by'])}.",
+        f"Convex heights: {_heights(s['convex_heights_m'])}.",
+        "",
+        *_counts_table({"rays": s["stopped_by"]}),
         "",
     ]
     lines += [f"![{f}]({f})" for f in figs]
@@ -137,8 +141,7 @@ def orientational_report(params_name: str, s: dict, figs: list[str]) -> str:
                      f"{np.degrees(b['min_tilt_rad']):.0f} / {np.degrees(b['max_tilt_rad']):.0f} deg | |")
     if s["counterpart"]:
         lines.append("| counterpart's tilt | rows above | about 40 deg ([16]); Gough-Stewart about 45 deg |")
-    lines += ["", f"Rays stopped by (rays per limit): {_counts(s['stopped_by'])}; at zero torsion: "
-              f"{_counts(s['zero_torsion_stopped_by'])}.", ""]
+    lines += ["", *_counts_table({"rays": s["stopped_by"], "rays at zero torsion": s["zero_torsion_stopped_by"]}), ""]
     lines += [f"![{f}]({f})" for f in figs]
     lines.append("")
     return "\n".join(lines)
