@@ -179,7 +179,7 @@ def test_collinear_spherical_centres_are_an_error(robot_paper):
 
 def test_fivebar_open_names_the_leg(robot_paper):
     g0 = robot_paper.geometry
-    g = dataclasses.replace(g0, dimensions=dataclasses.replace(g0.dimensions, l5=0.2))
+    g = dataclasses.replace(g0, dimensions=dataclasses.replace(g0.dimensions, l5=0.2), legs=dataclasses.replace(g0.legs, l5=np.full(3, 0.2)))
     th = np.tile([0.0, 0.0, np.pi], 3)  # E and H opposite: |EH| = 450 mm > l5 + l7
     th[0:3] = [0.0, 1.0, 1.2]
     with pytest.raises(ForwardKinematicsError) as exc:

@@ -128,7 +128,7 @@ def test_type_one_configuration_is_reported(robot_proto):
 
 def test_fivebar_that_cannot_close_is_reported(robot_paper):
     g0 = robot_paper.geometry
-    g = dataclasses.replace(g0, dimensions=dataclasses.replace(g0.dimensions, l5=0.2))  # not a parallelogram
+    g = dataclasses.replace(g0, dimensions=dataclasses.replace(g0.dimensions, l5=0.2), legs=dataclasses.replace(g0.legs, l5=np.full(3, 0.2)))  # not a parallelogram
     p, Q, beta = random_poses(robot_paper.params, 2000, seed=8)
     sol = solve_batch(g, p, Q, beta)
     assert np.any(sol.status == FIVEBAR_OPEN)

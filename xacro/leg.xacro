@@ -12,20 +12,23 @@
 
   <xacro:macro name="leg" params="index phi">
     <xacro:property name="i" value="leg${index}"/>
+    <!-- GL: this leg's lengths (the set's, or the per-leg ones of X) -->
+    <xacro:property name="GL" value="${G if X is None else X['legs'][index - 1]}"/>
     <xacro:property name="ca" value="${cos(G['alpha'])}"/>
     <xacro:property name="sa" value="${sin(G['alpha'])}"/>
     <!-- e_i1 in the mount frame: (-sigma cos alpha, 0, sin alpha) = Ry(gamma) x -->
     <xacro:property name="tilt1" value="${atan2(-sa, -sigma * ca)}"/>
-    <xacro:property name="le1" value="${G['l_e1']}"/>
+    <xacro:property name="le1" value="${GL['l_e1']}"/>
 
     <link name="${i}_mount"/>
     <joint name="${i}_mount_fixed" type="fixed">
       <parent link="base_link"/><child link="${i}_mount"/>
-      <origin xyz="${G['R_b'] * cos(phi)} ${G['R_b'] * sin(phi)} 0" rpy="0 0 ${phi}"/>
+      <origin xyz="${GL['mount_xyz'] if X is not None else '%s %s 0' % (G['R_b'] * cos(phi), G['R_b'] * sin(phi))}" rpy="0 0 ${phi}"/>
     </joint>
     <!-- motor i1 is fixed to the base (not part of the moving mass) -->
     <xacro:motor_body name="${i}_motor1" parent="${i}_mount"
-        xyz="${-(le1 + M['thickness'] / 2.0) * (-sigma * ca)} 0 ${-(le1 + M['thickness'] / 2.0) * sa}" rpy="0 ${tilt1 + pi / 2.0} 0"/>
+        xyz="${GL['motor1_xyz'] if X is not None else '%s 0 %s' % (-(le1 + M['thickness'] / 2.0) * (-sigma * ca), -(le1 + M['thickness'] / 2.0) * sa)}"
+        rpy="${GL['motor1_rpy'] if X is not None else '0 %s 0' % (tilt1 + pi / 2.0)}"/>
 
     <!-- link i1: from the first joint to F_i along e_i1 -->
     <link name="${i}_link1">
@@ -34,7 +37,8 @@
     </link>
     <joint name="${i}_theta1" type="revolute">
       <parent link="${i}_mount"/><child link="${i}_link1"/>
-      <origin xyz="${-le1 * (-sigma * ca)} 0 ${-le1 * sa}" rpy="0 ${tilt1} 0"/>
+      <origin xyz="${GL['theta1_xyz'] if X is not None else '%s 0 %s' % (-le1 * (-sigma * ca), -le1 * sa)}"
+              rpy="${GL['theta1_rpy'] if X is not None else '0 %s 0' % tilt1}"/>
       <axis xyz="1 0 0"/>
       <xacro:actuated_limit/>
     </joint>
@@ -44,8 +48,8 @@
 
     <!-- link i2, driven by motor i2 (Appendix A, eq. A.10) -->
     <link name="${i}_link2">
-      <xacro:tube_inertial m="${I['link2']['mass']}" x0="0" x1="${G['l2']}"/>
-      <xacro:x_cylinder x0="0" x1="${G['l2']}" material="carbon"/>
+      <xacro:tube_inertial m="${I['link2']['mass']}" x0="0" x1="${GL['l2']}"/>
+      <xacro:x_cylinder x0="0" x1="${GL['l2']}" material="carbon"/>
     </link>
     <joint name="${i}_theta2" type="revolute">
       <parent link="${i}_link1"/><child link="${i}_link2"/>
@@ -56,23 +60,23 @@
 
     <!-- link i3 with its rigid extension i7 behind the elbow: from G_i (x = -l7) to S_i (x = l3) -->
     <link name="${i}_link3">
-      <xacro:tube_inertial m="${I['link3']['mass']}" x0="${-G['l7']}" x1="${G['l3']}"/>
-      <xacro:x_cylinder x0="${-G['l7']}" x1="${G['l3']}" material="carbon"/>
+      <xacro:tube_inertial m="${I['link3']['mass']}" x0="${-GL['l7']}" x1="${GL['l3']}"/>
+      <xacro:x_cylinder x0="${-GL['l7']}" x1="${GL['l3']}" material="carbon"/>
     </link>
     <joint name="${i}_elbow" type="revolute">
       <parent link="${i}_link2"/><child link="${i}_link3"/>
-      <origin xyz="${G['l2']} 0 0" rpy="0 0 0"/>
+      <origin xyz="${GL['l2']} 0 0" rpy="0 0 0"/>
       <axis xyz="0 0 1"/>
       <!-- the angle between s_i2 and s_i7 is pi - q_elbow: limits of Sec. VII-A -->
       <xacro:passive_limit lower="${pi - L['s2_s7_angle'][1]}" upper="${pi - L['s2_s7_angle'][0]}"/>
     </joint>
-    <xacro:anchor name="${i}_S_on_link3" parent="${i}_link3" xyz="${G['l3']} 0 0"/>
-    <xacro:anchor name="${i}_G_on_link3" parent="${i}_link3" xyz="${-G['l7']} 0 0"/>
+    <xacro:anchor name="${i}_S_on_link3" parent="${i}_link3" xyz="${GL['l3']} 0 0"/>
+    <xacro:anchor name="${i}_G_on_link3" parent="${i}_link3" xyz="${-GL['l7']} 0 0"/>
 
     <!-- link i6, driven by motor i3 (Appendix A, eq. A.20) -->
     <link name="${i}_link6">
-      <xacro:tube_inertial m="${I['link6']['mass']}" x0="0" x1="${G['l6']}"/>
-      <xacro:x_cylinder x0="0" x1="${G['l6']}" material="carbon"/>
+      <xacro:tube_inertial m="${I['link6']['mass']}" x0="0" x1="${GL['l6']}"/>
+      <xacro:x_cylinder x0="0" x1="${GL['l6']}" material="carbon"/>
     </link>
     <joint name="${i}_theta3" type="revolute">
       <parent link="${i}_link1"/><child link="${i}_link6"/>
@@ -83,16 +87,16 @@
 
     <!-- link i5: from H_i (tip of i6) to the cut revolute at G_i -->
     <link name="${i}_link5">
-      <xacro:tube_inertial m="${I['link5']['mass']}" x0="0" x1="${G['l5']}"/>
-      <xacro:x_cylinder x0="0" x1="${G['l5']}" material="carbon"/>
+      <xacro:tube_inertial m="${I['link5']['mass']}" x0="0" x1="${GL['l5']}"/>
+      <xacro:x_cylinder x0="0" x1="${GL['l5']}" material="carbon"/>
     </link>
     <joint name="${i}_knee" type="revolute">
       <parent link="${i}_link6"/><child link="${i}_link5"/>
-      <origin xyz="${G['l6']} 0 0" rpy="0 0 0"/>
+      <origin xyz="${GL['l6']} 0 0" rpy="0 0 0"/>
       <axis xyz="0 0 1"/>
       <xacro:passive_limit/>
     </joint>
-    <xacro:anchor name="${i}_G_on_link5" parent="${i}_link5" xyz="${G['l5']} 0 0"/>
+    <xacro:anchor name="${i}_G_on_link5" parent="${i}_link5" xyz="${GL['l5']} 0 0"/>
 
     <xacro:leg_counterweights index="${index}" items="${I['counterweights']}" k="0"/>
   </xacro:macro>

@@ -51,17 +51,18 @@
   </xacro:macro>
 
   <xacro:macro name="platform_leg" params="index phi">
+    <xacro:property name="GL" value="${G if X is None else X['legs'][index - 1]}"/>
     <link name="leg${index}_link4">
-      <xacro:tube_inertial m="${I['link4']['mass']}" x0="0" x1="${G['l4']}"/>
-      <xacro:x_cylinder x0="0" x1="${G['l4']}" material="aluminium"/>
+      <xacro:tube_inertial m="${I['link4']['mass']}" x0="0" x1="${GL['l4']}"/>
+      <xacro:x_cylinder x0="0" x1="${GL['l4']}" material="aluminium"/>
     </link>
     <joint name="leg${index}_beta" type="revolute">
       <parent link="platform"/><child link="leg${index}_link4"/>
-      <origin xyz="${G['R_p'] * cos(phi)} ${G['R_p'] * sin(phi)} 0" rpy="0 0 ${phi}"/>
+      <origin xyz="${GL['d_xyz'] if X is not None else '%s %s 0' % (G['R_p'] * cos(phi), G['R_p'] * sin(phi))}" rpy="0 0 ${phi}"/>
       <axis xyz="0 0 1"/>
       <xacro:passive_limit lower="${P['redundancy']['beta_limits'][0]}" upper="${P['redundancy']['beta_limits'][1]}"/>
     </joint>
-    <xacro:anchor name="leg${index}_S_on_link4" parent="leg${index}_link4" xyz="${G['l4']} 0 0"/>
+    <xacro:anchor name="leg${index}_S_on_link4" parent="leg${index}_link4" xyz="${GL['l4']} 0 0"/>
   </xacro:macro>
 
   <xacro:macro name="platform">

@@ -5,7 +5,11 @@
      listed in the closure sidecar written beside the URDF. -->
 <robot name="sixplusthree" xmlns:xacro="http://www.ros.org/wiki/xacro">
   <xacro:arg name="params" default=""/>
+  <!-- legs: the per-leg frames and lengths of a set with per_leg corrections, derived by
+       sixplusthree.description.urdf (absent: every leg is the nominal one turned by phi_i) -->
+  <xacro:arg name="legs" default=""/>
   <xacro:property name="P" value="${xacro.load_yaml('$(arg params)')}"/>
+  <xacro:property name="X" value="${xacro.load_yaml('$(arg legs)') if '$(arg legs)' else None}"/>
   <xacro:property name="G" value="${P['geometry']}"/>
   <xacro:property name="M" value="${P['motor']}"/>
   <xacro:property name="I" value="${P['inertia']}"/>

@@ -19,6 +19,14 @@ Conventions (docs/modelling.md):
   towards S_i, so r_i = p + Q d_i - s_i4 with -s_i4 = l4 Q (cos(phi_i+beta_i), sin(phi_i+beta_i), 0)
   (eq. 36).
 
+Per-leg geometry: a built robot differs leg by leg (``per_leg`` of the parameter set, the
+corrections of :class:`~sixplusthree.parameters.PerLeg`). :class:`RobotGeometry` is the one place
+of the per-leg values: the vectors F, J1, e1, e2_0, u_0, d are per leg, and the link lengths the
+kinematics use are (3,) arrays in :attr:`RobotGeometry.legs` (``geom.legs.l2[i]`` is leg i's),
+broadcasting on the leg axis. ``geom.l2`` etc. stay the nominal scalars of the parameter set
+(design-level numbers: scales, radii, the set-one condition). Encoder zeros: the one boundary
+from an encoder reading to a joint angle is :meth:`RobotGeometry.joint_angles`.
+
 All lengths in metres, angles in radians. Functions broadcast over leading batch axes; the leg
 axis has length 3 and comes just before the coordinate axis, e.g. r has shape (..., 3, 3).
 """
@@ -29,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .parameters import Geometry, RobotParameters
+from .parameters import PER_LEG_LENGTHS, Geometry, RobotParameters
 
 LEG_AZIMUTHS = np.deg2rad([0.0, 120.0, 240.0])
 REFERENCE_POSITION = np.array([0.0, 0.0, 0.35])  # m, the reference position of Sec. VII-B (the one copy)
@@ -57,8 +65,36 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class LegLengths:
+    """The link lengths of each leg (each (3,) m, leg axis): l_e1, l2..l7 of Fig. 2."""
+
+    l_e1: np.ndarray
+    l2: np.ndarray
+    l3: np.ndarray
+    l4: np.ndarray
+    l5: np.ndarray
+    l6: np.ndarray
+    l7: np.ndarray
+
+    @property
+    def parallelogram(self) -> np.ndarray:
+        """(3,) bool: the five-bar of leg i is a parallelogram (l5 = l2, l6 = l7)."""
+        return (np.abs(self.l5 - self.l2) <= 1e-12) & (np.abs(self.l6 - self.l7) <= 1e-12)
+
+
+def rotation_vector_matrix(w: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of rotation vectors w (..., 3) (axis times angle, rad)."""
+    w = np.asarray(w, dtype=float)
+    ang = np.linalg.norm(w, axis=-1)
+    axis = w / np.where(ang > 0, ang, 1.0)[..., None]
+    eye = np.broadcast_to(np.eye(3), w.shape[:-1] + (3, 3))
+    return np.stack([rotate(axis, ang, eye[..., :, k]) for k in range(3)], axis=-1)
+
+
+@dataclass(frozen=True)
 class RobotGeometry:
-    """Per-leg constant vectors (shape (3, 3): leg, xyz) and the link lengths."""
+    """Per-leg constant vectors (shape (3, 3): leg, xyz), the per-leg link lengths (``legs``) and
+    the nine encoder zeros."""
 
     F: np.ndarray  # footprint points F_i = s_i1 (m)
     J1: np.ndarray  # centre of the first actuated joint (m)
@@ -68,7 +104,22 @@ class RobotGeometry:
     d: np.ndarray  # platform revolute centres in O'x'y'z' (m)
     phi: np.ndarray  # leg azimuths (rad)
     sigma: float  # +1 outward reading, -1 inward reading
-    dimensions: Geometry  # R_b, R_p, l_e1, l2..l7 (m), alpha (rad): also readable as attributes
+    dimensions: Geometry  # R_b, R_p, l_e1, l2..l7 (m), alpha (rad), nominal: also readable as attributes
+    legs: LegLengths = None  # per-leg link lengths (3,) m each: what the kinematics use
+    encoder_zero: np.ndarray = None  # (9,) rad, the reading of each encoder at its joint's zero
+    symmetric: bool = True  # no per-leg corrections: every leg is the nominal one turned by phi_i
+
+    def joint_angles(self, readings: np.ndarray) -> np.ndarray:
+        """Joint angles (..., 9) rad of encoder readings (..., 9) rad: reading - encoder_zero.
+
+        The one place where an encoder's zero enters: every model (IK, FK, URDF, dynamics)
+        works in joint angles; readings are what the encoders (and a calibration's measurement
+        file) report."""
+        return np.asarray(readings, dtype=float) - self.encoder_zero
+
+    def readings(self, theta: np.ndarray) -> np.ndarray:
+        """Encoder readings (..., 9) rad of joint angles (..., 9) rad (inverse of :meth:`joint_angles`)."""
+        return np.asarray(theta, dtype=float) + self.encoder_zero
 
     def __getattr__(self, name: str):
         # only called when normal lookup fails: expose the link lengths as geom.l2, geom.R_p, ...
@@ -90,16 +141,31 @@ class RobotGeometry:
         e2_0 = sigma * np.cross(rho_out, z)
         u_0 = np.cross(e2_0, e1)
         F = g.R_b * rho_out
+        d = g.R_p * rho_out
+        lengths = {k: np.full(3, float(getattr(g, k))) for k in PER_LEG_LENGTHS}
+        zero = np.zeros(9)
+        pl = getattr(params, "per_leg", None)  # duck-typed parameter objects have geometry only
+        if pl is not None:
+            F = F + np.asarray(pl.F_offset)
+            tilt = np.asarray(pl.e1_tilt)
+            R = rotation_vector_matrix(tilt[:, :1] * u_0 + tilt[:, 1:] * e2_0)
+            e1, e2_0, u_0 = (np.einsum("ijk,ik->ij", R, v) for v in (e1, e2_0, u_0))
+            d = d + np.concatenate([np.asarray(pl.d_offset), np.zeros((3, 1))], axis=1)
+            lengths = {k: lengths[k] + np.asarray(getattr(pl, k)) for k in PER_LEG_LENGTHS}
+            zero = np.asarray(pl.encoder_zero, dtype=float)
         return cls(
             F=F,
-            J1=F - g.l_e1 * e1,
+            J1=F - lengths["l_e1"][:, None] * e1,
             e1=e1,
             e2_0=e2_0,
             u_0=u_0,
-            d=g.R_p * rho_out,
+            d=d,
             phi=phi,
             sigma=sigma,
             dimensions=g,
+            legs=LegLengths(**lengths),
+            encoder_zero=zero,
+            symmetric=pl is None,
         )
 
     # ---------------------------------------------------------------- leg frames
@@ -138,7 +204,7 @@ class RobotGeometry:
         ang = self.phi + beta
         dir_local = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], axis=-1)
         dir_world = np.einsum("...jk,...ik->...ij", Q, dir_local)
-        r = D + self.l4 * dir_world
+        r = D + self.legs.l4[:, None] * dir_world
         return D, r, Q[..., :, 2]
 
     # ---------------------------------------------------------------- leg position kinematics
@@ -152,10 +218,11 @@ class RobotGeometry:
         d6 = self.in_plane(theta3, u)
         d5 = self.in_plane(theta3 + q_knee, u)
         F = np.broadcast_to(self.F, d2.shape)
-        E = F + self.l2 * d2
-        S = E + self.l3 * d3
-        G = E - self.l7 * d3
-        H = F + self.l6 * d6
-        G5 = H + self.l5 * d5
+        L = self.legs
+        E = F + L.l2[:, None] * d2
+        S = E + L.l3[:, None] * d3
+        G = E - L.l7[:, None] * d3
+        H = F + L.l6[:, None] * d6
+        G5 = H + L.l5[:, None] * d5
         return {"J1": np.broadcast_to(self.J1, d2.shape), "F": F, "E": E, "S": S, "G": G, "H": H, "G5": G5,
                 "e2": e2, "u": u}

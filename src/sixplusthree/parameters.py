@@ -40,6 +40,11 @@ BOUNDS = {
     "coordinate": (-10.0, 10.0, "m"),  # platform_min_z, counterweight positions
     "motor_offset": (0.0, 0.5, "m"),  # motor.plane_offset: within the bracket of link i1
     "encoder_counts": (1, 1 << 31, "counts per turn"),
+    # per_leg: corrections of a built robot to the symmetric geometry (a careful build leaves about
+    # 1 mm and 0.5 deg; the bounds allow 50 mm and 0.2 rad so a wrong unit, mm for m, is caught)
+    "deviation": (-0.05, 0.05, "m"),
+    "tilt": (-0.2, 0.2, "rad"),
+    "encoder_zero": (-math.pi, math.pi, "rad"),
 }
 
 @dataclass(frozen=True)
@@ -157,6 +162,46 @@ class Inertia:
 
 
 @dataclass(frozen=True)
+class PerLeg:
+    """Corrections of one built robot to the symmetric geometry of :class:`Geometry`, per leg
+    (leg 1, 2, 3): the deviation form, so that a set without them is the nominal robot.
+
+    ``F_offset`` (3, 3) m moves the footprint point F_i (base frame); ``e1_tilt`` (3, 2) rad turns
+    the first actuated axis e_i1 (and with it the coaxial axis e_i2 and u_i, which stay
+    orthonormal to it) by the rotation vector ``a u_i + b e_i2`` at theta_i1 = 0; ``l_e1`` and
+    ``l2``..``l7`` (3,) m are added to the link lengths; ``d_offset`` (3, 2) m moves the platform
+    revolute centre d_i in the platform plane (platform frame); ``encoder_zero`` (9,) rad is the
+    reading of each encoder when its joint is at the model's zero (motor order of eq. 17):
+    joint angle = reading - encoder_zero (:meth:`sixplusthree.geometry.RobotGeometry.joint_angles`).
+    """
+
+    F_offset: tuple[tuple[float, float, float], ...]
+    e1_tilt: tuple[tuple[float, float], ...]
+    l_e1: tuple[float, float, float]
+    l2: tuple[float, float, float]
+    l3: tuple[float, float, float]
+    l4: tuple[float, float, float]
+    l5: tuple[float, float, float]
+    l6: tuple[float, float, float]
+    l7: tuple[float, float, float]
+    d_offset: tuple[tuple[float, float], ...]
+    encoder_zero: tuple[float, ...]
+
+
+PER_LEG_LENGTHS = ("l_e1", "l2", "l3", "l4", "l5", "l6", "l7")
+
+
+@dataclass(frozen=True)
+class Jig:
+    """The reference configuration the calibration jig of Sec. X imposes on all nine DOF:
+    platform position (m), roll-pitch-yaw (rad, conventions.md) and the redundant angles (rad)."""
+
+    position: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    beta: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
 class RobotParameters:
     """One validated parameter set (SI units): geometry (Fig. 2), redundancy, gripper (None
     without one), limits (Sec. VII-A), motor, inertia, the source of every number (``sources``)
@@ -172,6 +217,8 @@ class RobotParameters:
     inertia: Inertia
     sources: dict[str, str]
     source_path: str  # where the set was read from
+    per_leg: PerLeg | None = None  # corrections of a built robot (absent: the symmetric robot)
+    jig: Jig | None = None  # the calibration jig's reference configuration (Sec. X)
 
     @property
     def has_gripper(self) -> bool:
@@ -192,6 +239,7 @@ class RobotParameters:
 
 
 _TOP_KEYS = ("name", "description", "geometry", "redundancy", "gripper", "limits", "motor", "inertia", "sources")
+_OPTIONAL_TOP_KEYS = ("per_leg", "jig")
 _LINK_MASS_KEYS = ("link1", "link2", "link3", "link4", "link5", "link6", "platform")
 
 
@@ -402,6 +450,11 @@ def _inertia(d: Any) -> Inertia:
 
 def parse_parameters(data: Any, source_path: str = "<memory>") -> RobotParameters:
     """Validate a parsed YAML document and build the parameter dataclasses."""
+    if isinstance(data, dict):  # the optional sections: absent, or given with a source
+        optional = {k: data[k] for k in _OPTIONAL_TOP_KEYS if k in data}
+        data = {k: v for k, v in data.items() if k not in _OPTIONAL_TOP_KEYS}
+    else:
+        optional = {}
     d = _check_keys("<top level>", data, _TOP_KEYS)
     check_name(d["name"])
     if not isinstance(d["description"], str):
@@ -416,10 +469,19 @@ def parse_parameters(data: Any, source_path: str = "<memory>") -> RobotParameter
     gripper = _gripper(d["gripper"])
     if (redundancy.mode == "gripper") != (gripper is not None):
         raise ParameterError("redundancy.mode is 'gripper' exactly when a gripper section is given")
+    for k in optional:
+        if k not in sources:
+            raise ParameterError(f"sources.{k} is missing: say where the numbers of section '{k}' come from "
+                                 "(a measurement, a calibration run, or 'estimate' with the reasoning)")
+    geometry = _geometry(d["geometry"])
+    per_leg = _per_leg(optional["per_leg"], geometry) if "per_leg" in optional else None
+    jig = _jig(optional["jig"]) if "jig" in optional else None
     return RobotParameters(
         name=d["name"],
         description=d["description"],
-        geometry=_geometry(d["geometry"]),
+        per_leg=per_leg,
+        jig=jig,
+        geometry=geometry,
         redundancy=redundancy,
         gripper=gripper,
         limits=_limits(d["limits"]),
@@ -428,6 +490,53 @@ def parse_parameters(data: Any, source_path: str = "<memory>") -> RobotParameter
         sources={str(k): str(v) for k, v in sources.items()},
         source_path=source_path,
     )
+
+
+def _vectors(section: str, key: str, value: Any, rows: int, cols: int, bound: str) -> tuple:
+    """A list of ``rows`` numbers (cols == 0) or of ``rows`` lists of ``cols`` numbers, each in BOUNDS[bound]."""
+    shape = f"{rows} numbers" if cols == 0 else f"{rows} lists of {cols} numbers (one per leg)"
+    if not isinstance(value, (list, tuple)) or len(value) != rows:
+        raise ParameterError(f"{section}.{key} must be a list of {shape}, got {short_repr(value)}")
+    if cols == 0:
+        return tuple(_number(section, f"{key}[{i}]", v, bound=bound) for i, v in enumerate(value))
+    out = []
+    for i, row in enumerate(value):
+        if not isinstance(row, (list, tuple)) or len(row) != cols:
+            raise ParameterError(f"{section}.{key}[{i}] must be a list of {cols} numbers, got {short_repr(row)}")
+        out.append(tuple(_number(section, f"{key}[{i}][{j}]", v, bound=bound) for j, v in enumerate(row)))
+    return tuple(out)
+
+
+def _per_leg(d: Any, g: Geometry) -> PerLeg:
+    d = _check_keys("per_leg", d, _field_names(PerLeg))
+    vals = {
+        "F_offset": _vectors("per_leg", "F_offset", d["F_offset"], 3, 3, "deviation"),
+        "e1_tilt": _vectors("per_leg", "e1_tilt", d["e1_tilt"], 3, 2, "tilt"),
+        "d_offset": _vectors("per_leg", "d_offset", d["d_offset"], 3, 2, "deviation"),
+        "encoder_zero": _vectors("per_leg", "encoder_zero", d["encoder_zero"], 9, 0, "encoder_zero"),
+    }
+    for k in PER_LEG_LENGTHS:
+        vals[k] = _vectors("per_leg", k, d[k], 3, 0, "deviation")
+        for i, dv in enumerate(vals[k]):
+            total = getattr(g, k) + dv
+            if not total > 0:
+                raise ParameterError(f"per_leg.{k}[{i}] = {dv:.6g} m makes the length of leg {i + 1} "
+                                     f"{total:.6g} m; it must stay positive")
+    return PerLeg(**vals)
+
+
+def _jig(d: Any) -> Jig:
+    d = _check_keys("jig", d, _field_names(Jig))
+    pos = _vectors("jig", "position", d["position"], 3, 0, "coordinate")
+    rpy = tuple(_angle("jig", f"rpy[{i}]", v, -math.pi, math.pi) for i, v in enumerate(
+        d["rpy"] if isinstance(d["rpy"], (list, tuple)) and len(d["rpy"]) == 3 else _bad3("jig", "rpy", d["rpy"])))
+    beta = tuple(_angle("jig", f"beta[{i}]", v, -math.pi, math.pi) for i, v in enumerate(
+        d["beta"] if isinstance(d["beta"], (list, tuple)) and len(d["beta"]) == 3 else _bad3("jig", "beta", d["beta"])))
+    return Jig(position=pos, rpy=rpy, beta=beta)
+
+
+def _bad3(section: str, key: str, v: Any):
+    raise ParameterError(f"{section}.{key} must be a list of 3 angles (rad), got {short_repr(v)}")
 
 
 def check_name(name: Any) -> str:

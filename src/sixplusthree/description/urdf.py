@@ -88,10 +88,55 @@ def _expand_xacro(params: RobotParameters) -> str:
     return text
 
 
+def per_leg_frames(params: RobotParameters) -> dict:
+    """The per-leg frames and lengths the xacro model takes for a set with ``per_leg``
+    corrections (:class:`~sixplusthree.geometry.RobotGeometry`): per leg the mount origin F_i,
+    the first joint's origin and rpy in the mount frame (x along e_i1, the theta2/theta3 frames
+    then have z = e_i2), motor i1's placement, the link lengths and the platform point d_i (x, y)."""
+    import numpy as np
+    import pinocchio as pin
+
+    from ..geometry import RobotGeometry
+
+    geom = RobotGeometry.from_parameters(params)
+    half = params.motor.thickness / 2.0
+    legs = []
+    for i in range(3):
+        c, s = math.cos(geom.phi[i]), math.sin(geom.phi[i])
+        Rm = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        e1 = geom.e1[i]
+        y1 = -geom.sigma * geom.e2_0[i]  # the theta2 joint's z = Rx(sigma pi / 2) of link i1's frame
+        R1 = Rm.T @ np.column_stack([e1, y1, np.cross(e1, y1)])
+        le1 = float(geom.legs.l_e1[i])
+        Ry = pin.utils.rotate("y", math.pi / 2.0)
+        leg = {"mount_xyz": _xyz(geom.F[i]),
+               "theta1_xyz": _xyz(Rm.T @ (-le1 * e1)),
+               "theta1_rpy": _xyz(pin.rpy.matrixToRpy(R1)),
+               "motor1_xyz": _xyz(Rm.T @ (-(le1 + half) * e1)),
+               "motor1_rpy": _xyz(pin.rpy.matrixToRpy(R1 @ Ry)),
+               "d_xyz": _xyz([geom.d[i, 0], geom.d[i, 1], 0.0])}
+        leg |= {k: float(getattr(geom.legs, k)[i]) for k in ("l_e1", "l2", "l3", "l4", "l5", "l6", "l7")}
+        legs.append(leg)
+    return {"legs": legs}
+
+
+def _xyz(v) -> str:
+    """An URDF vector attribute "x y z" (shortest round-tripping float texts)."""
+    return " ".join(repr(float(x)) for x in v)
+
+
 def _run_xacro(params: RobotParameters, main: Path) -> str:
+    import tempfile
+
     import xacro  # imported here: xacro prints to stderr on import of some ROS helpers
 
-    doc = xacro.process_file(str(main), mappings={"params": os.path.abspath(params.source_path)})
+    mappings = {"params": os.path.abspath(params.source_path)}
+    with tempfile.TemporaryDirectory(prefix="sixplusthree-xacro-") as tmp:
+        if params.per_leg is not None:  # xacro reads the derived frames from a YAML file of its own
+            legs = Path(tmp) / "legs.yaml"
+            legs.write_text(yaml.safe_dump(per_leg_frames(params)))
+            mappings["legs"] = str(legs)
+        doc = xacro.process_file(str(main), mappings=mappings)
     text = doc.toprettyxml(indent="  ")
     # xacro's banner names the absolute source path; replace it so the output is reproducible.
     text = re.sub(r"<!-- =+ -->\n(<!-- \|.*\| -->\n)+<!-- =+ -->\n", "", text)

@@ -107,14 +107,15 @@ def leg_forward(geom: RobotGeometry, actuated, fivebar="p") -> LegForward:
     if fb.shape != (3,) or not np.all(np.isin(fb, ("p", "x"))):
         raise InputError(f"fivebar must be 'p', 'x' or three of them, got {fivebar!r}")
     want_p = fb == "p"
-    Ex, Ey = geom.l2 * np.cos(t2), geom.l2 * np.sin(t2)
-    Hx, Hy = geom.l6 * np.cos(t3), geom.l6 * np.sin(t3)
-    (G1x, G1y), (G2x, G2y), ok = _circle_points(Ex, Ey, Hx, Hy, geom.l7, geom.l5)
+    L = geom.legs
+    Ex, Ey = L.l2 * np.cos(t2), L.l2 * np.sin(t2)
+    Hx, Hy = L.l6 * np.cos(t3), L.l6 * np.sin(t3)
+    (G1x, G1y), (G2x, G2y), ok = _circle_points(Ex, Ey, Hx, Hy, L.l7, L.l5)
     s1 = _p_score(t3, G1x, G1y, Ex, Ey)
     s2 = _p_score(t3, G2x, G2y, Ex, Ey)
     pick1 = np.where(want_p, s1 <= s2, s1 > s2)
     Gx, Gy = np.where(pick1, G1x, G2x), np.where(pick1, G1y, G2y)
-    k = geom.l3 / geom.l7
+    k = L.l3 / L.l7
     Sx, Sy = Ex - k * (Gx - Ex), Ey - k * (Gy - Ey)
     # 3D: u(theta1) = cos(theta1) u_0 + sin(theta1) e2_0  (u_0, e2_0 perpendicular to e1)
     c1, s1_ = np.cos(t1)[..., None], np.sin(t1)[..., None]
@@ -184,7 +185,7 @@ def planar_residual(geom: RobotGeometry, rho, cx, cy, phi):
     Rdy = s * d[:, 0] + c * d[:, 1]
     ex = cx[..., None] + Rdx - rho[..., 0]
     ey = cy[..., None] + Rdy - rho[..., 1]
-    return ex * ex + ey * ey - geom.l4**2, ex, ey, Rdx, Rdy
+    return ex * ex + ey * ey - geom.legs.l4**2, ex, ey, Rdx, Rdy
 
 
 def _newton_step(f, ex, ey, Rdx, Rdy):

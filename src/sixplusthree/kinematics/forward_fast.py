@@ -54,10 +54,11 @@ class FastForward:
         self.e20 = [tuple(map(float, v)) for v in geom.e2_0]
         self.d = [(float(v[0]), float(v[1])) for v in geom.d]
         self.phi = [float(x) for x in geom.phi]
-        self.l2, self.l5, self.l6, self.l7, self.l4 = (float(x) for x in (geom.l2, geom.l5, geom.l6, geom.l7, geom.l4))
-        self.k = float(geom.l3 / geom.l7)
+        L = geom.legs  # per leg: (3,) each
+        self.l2, self.l5, self.l6, self.l7, self.l4 = ([float(x) for x in a] for a in (L.l2, L.l5, L.l6, L.l7, L.l4))
+        self.k = [float(x) for x in L.l3 / L.l7]
         # the paper's five-bar (l5 = l2, l6 = l7) is a parallelogram: the 'p' root is G = E + H
-        self.parallelogram = abs(geom.l5 - geom.l2) <= 1e-12 and abs(geom.l6 - geom.l7) <= 1e-12
+        self.parallelogram = [bool(x) for x in L.parallelogram]
         self.tol = tol  # m, on max |f_i| / (2 l4)
         self.step_tol = 1e-9  # m, rad: after a Newton step this small the error is ~1e-17
         self.max_iter = max_iter
@@ -66,14 +67,15 @@ class FastForward:
         # the kernel's constants in one array (one argument: numba's dispatch costs per argument)
         self._consts = np.concatenate([np.ravel(self.F), np.ravel(self.e1), np.ravel(self.u0), np.ravel(self.e20),
                                        np.ravel(self.d), self.phi, np.array(self.want_p, dtype=float),
-                                       [self.l2, self.l5, self.l6, self.l7, self.l4, self.k],
-                                       [float(self.parallelogram), self.tol, self.step_tol, float(self.max_iter)]])
+                                       self.l2, self.l5, self.l6, self.l7, self.l4, self.k,
+                                       np.array(self.parallelogram, dtype=float),
+                                       [self.tol, self.step_tol, float(self.max_iter)]])
         self.last_legs = np.zeros((3, 2))  # (elbow, knee) angles of the last compiled solve, rad
 
     # ------------------------------------------------------------------ legs
     def _fivebar_general(self, i, t3, Ex, Ey, Hx, Hy):
         """G of leg i by circle intersection, labelled as leg_inverse labels the roots of (B.14)."""
-        l5, l7 = self.l5, self.l7
+        l5, l7 = self.l5[i], self.l7[i]
         dx, dy = Hx - Ex, Hy - Ey
         dd = dx * dx + dy * dy
         dist = math.sqrt(dd)
@@ -96,14 +98,13 @@ class FastForward:
     def spherical_centres_from_motors(self, th) -> list[tuple[float, float, float]]:
         """S_i (m) of the three legs from nine motor angles (rad)."""
         out = []
-        l2, l6, k = self.l2, self.l6, self.k
         cos, sin = math.cos, math.sin
-        fast = self.parallelogram
         for i in range(3):
+            l2, l6, k = self.l2[i], self.l6[i], self.k[i]
             t1, t2, t3 = th[3 * i], th[3 * i + 1], th[3 * i + 2]
             Ex, Ey = l2 * cos(t2), l2 * sin(t2)
             Hx, Hy = l6 * cos(t3), l6 * sin(t3)
-            if fast and self.want_p[i]:
+            if self.parallelogram[i] and self.want_p[i]:
                 Gx, Gy = Ex + Hx, Ey + Hy
             else:
                 Gx, Gy = self._fivebar_general(i, t3, Ex, Ey, Hx, Hy)
@@ -164,8 +165,9 @@ class FastForward:
         q0x, q0y, q0z = Q0[0][0], Q0[1][0], Q0[2][0]
         phi = math.atan2(q0x * bx + q0y * by + q0z * bz, q0x * ax + q0y * ay + q0z * az)
         (d1x, d1y), (d2x, d2y), (d3x, d3y) = self.d
-        l4s = self.l4 * self.l4
-        lim = self.tol * 2.0 * self.l4
+        l4a, l4b, l4c = self.l4
+        l4s1, l4s2, l4s3 = l4a * l4a, l4b * l4b, l4c * l4c
+        lim = self.tol * 2.0 * l4a
         (r1x, r1y), (r2x, r2y), (r3x, r3y) = rho
         it = 0
         while True:
@@ -178,9 +180,9 @@ class FastForward:
             e3x, e3y = cx + R3x - r3x, cy + R3y - r3y
             if it < 0:  # the previous step was below step_tol: converged
                 break
-            f1 = e1x * e1x + e1y * e1y - l4s
-            f2 = e2x * e2x + e2y * e2y - l4s
-            f3 = e3x * e3x + e3y * e3y - l4s
+            f1 = e1x * e1x + e1y * e1y - l4s1
+            f2 = e2x * e2x + e2y * e2y - l4s2
+            f3 = e3x * e3x + e3y * e3y - l4s3
             if max(abs(f1), abs(f2), abs(f3)) <= lim:
                 break
             if it >= self.max_iter:
@@ -237,8 +239,9 @@ def _solve_kernel(th, p0, Q0, C):
     the passive (elbow, knee) angles: link i3 from E away from G, link i5 from H to G."""
     F, e1, u0, e20 = C[0:9].reshape(3, 3), C[9:18].reshape(3, 3), C[18:27].reshape(3, 3), C[27:36].reshape(3, 3)
     dd, phis, want_p = C[36:42].reshape(3, 2), C[42:45], C[45:48]
-    l2, l5, l6, l7, l4, k = C[48], C[49], C[50], C[51], C[52], C[53]
-    parallelogram, tol, step_tol, max_iter = C[54] != 0.0, C[55], C[56], int(C[57])
+    l2s, l5s, l6s, l7s, l4s_, ks = C[48:51], C[51:54], C[54:57], C[57:60], C[60:63], C[63:66]
+    parallelogram = C[66:69]
+    tol, step_tol, max_iter = C[69], C[70], int(C[71])
     S = np.zeros((3, 3))
     legs = np.zeros((3, 2))
     p = np.zeros(3)
@@ -246,10 +249,11 @@ def _solve_kernel(th, p0, Q0, C):
     beta = np.zeros(3)
     two_pi = _TWO_PI
     for i in range(3):
+        l2, l5, l6, l7, k = l2s[i], l5s[i], l6s[i], l7s[i], ks[i]
         t1, t2, t3 = th[3 * i], th[3 * i + 1], th[3 * i + 2]
         Ex, Ey = l2 * math.cos(t2), l2 * math.sin(t2)
         Hx, Hy = l6 * math.cos(t3), l6 * math.sin(t3)
-        if parallelogram and want_p[i] != 0.0:
+        if parallelogram[i] != 0.0 and want_p[i] != 0.0:
             Gx, Gy = Ex + Hx, Ey + Hy
         else:
             dx, dy = Hx - Ex, Hy - Ey
@@ -300,8 +304,8 @@ def _solve_kernel(th, p0, Q0, C):
     q0x, q0y, q0z = Q0[0, 0], Q0[1, 0], Q0[2, 0]
     phi = math.atan2(q0x * bx + q0y * by + q0z * bz, q0x * ax + q0y * ay + q0z * az)
     d1x, d1y, d2x, d2y, d3x, d3y = dd[0, 0], dd[0, 1], dd[1, 0], dd[1, 1], dd[2, 0], dd[2, 1]
-    l4s = l4 * l4
-    lim = tol * 2.0 * l4
+    l4s1, l4s2, l4s3 = l4s_[0] * l4s_[0], l4s_[1] * l4s_[1], l4s_[2] * l4s_[2]
+    lim = tol * 2.0 * l4s_[0]
     it = 0
     iterations = 0
     c, s = 1.0, 0.0
@@ -316,9 +320,9 @@ def _solve_kernel(th, p0, Q0, C):
         e3x, e3y = cx + R3x - r3x, cy + R3y - r3y
         if it < 0:
             break
-        f1 = e1x * e1x + e1y * e1y - l4s
-        f2 = e2x * e2x + e2y * e2y - l4s
-        f3 = e3x * e3x + e3y * e3y - l4s
+        f1 = e1x * e1x + e1y * e1y - l4s1
+        f2 = e2x * e2x + e2y * e2y - l4s2
+        f3 = e3x * e3x + e3y * e3y - l4s3
         if max(abs(f1), abs(f2), abs(f3)) <= lim:
             break
         if it >= max_iter:

@@ -56,13 +56,15 @@ MAX_SOLUTIONS = 12  # 6 per sign of n
 ACCEPT_TOL = 1e-12  # m, on |f_i| / (2 l4), after Newton
 
 
-def _linear_system(d, rho, phi):
+def _linear_system(d, rho, phi, l4=None):
     """A (..., 2, 2), g (..., 2), w (..., 2) of the eliminated system at angles phi (...)."""
     c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
     Rdx = c * d[:, 0] - s * d[:, 1]  # (..., 3)
     Rdy = s * d[:, 0] + c * d[:, 1]
     ux, uy = Rdx - rho[..., 0], Rdy - rho[..., 1]  # R d_i - rho_i
     q = ux * ux + uy * uy
+    if l4 is not None:  # per-leg l_i4: f_i - f_1 also holds l_14^2 - l_i4^2
+        q = q - (np.asarray(l4) ** 2 - np.asarray(l4)[0] ** 2)  # exactly 0 for equal legs
     A = 2.0 * np.stack(
         [np.stack([(Rdx[..., 1] - Rdx[..., 0]) - (rho[..., 1, 0] - rho[..., 0, 0]),
                    (Rdy[..., 1] - Rdy[..., 0]) - (rho[..., 1, 1] - rho[..., 0, 1])], -1),
@@ -76,13 +78,19 @@ def _linear_system(d, rho, phi):
 def sextic_value(d, l4, rho, phi):
     """P(phi) (see module docstring) and Delta(phi); rho (..., 3, 2), phi broadcast to (..., M)."""
     rho = rho[..., None, :, :]
-    A, g, w = _linear_system(d, rho, phi)
+    l4 = _per_leg_l4(l4)
+    A, g, w = _linear_system(d, rho, phi, l4)
     det = A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]
     Nx = A[..., 1, 1] * g[..., 0] - A[..., 0, 1] * g[..., 1]
     Ny = -A[..., 1, 0] * g[..., 0] + A[..., 0, 0] * g[..., 1]
     P = Nx * Nx + Ny * Ny + 2.0 * det * (Nx * w[..., 0] + Ny * w[..., 1]) + det * det * (
-        w[..., 0] ** 2 + w[..., 1] ** 2 - l4 * l4)
+        w[..., 0] ** 2 + w[..., 1] ** 2 - l4[0] * l4[0])
     return P, det
+
+
+def _per_leg_l4(l4) -> np.ndarray:
+    """l_i4 (3,) of a scalar (every leg) or of three values."""
+    return np.broadcast_to(np.asarray(l4, dtype=float), (3,))
 
 
 def sextic_coefficients(d, l4, rho):
@@ -219,7 +227,8 @@ def _centres(d, l4, rho, phi):
     as at a rank-deficient A two poses can share phi). Returns (c_a (F, 2), c_b (F, 2), use_a,
     use_b); roots with A = 0 are dropped (they belong to the family of :func:`congruent`).
     """
-    A, g, w = _linear_system(d, rho, phi)
+    l4 = _per_leg_l4(l4)
+    A, g, w = _linear_system(d, rho, phi, l4)
     U, sv, Vt = np.linalg.svd(A)
     scale = np.maximum(np.abs(A).max(axis=(-2, -1)), 1.0)
     ug = np.einsum("...ji,...j->...i", U, g)  # U^T g
@@ -230,7 +239,7 @@ def _centres(d, l4, rho, phi):
     v0, v1 = Vt[..., 0, :], Vt[..., 1, :]
     h = t0[..., None] * v0 + w  # c + w = t0 v0 + t1 v1 + w
     bq = np.sum(v1 * h, axis=-1)
-    sq = np.sqrt(np.maximum(bq * bq - (np.sum(h * h, axis=-1) - l4 * l4), 0.0))
+    sq = np.sqrt(np.maximum(bq * bq - (np.sum(h * h, axis=-1) - l4[0] * l4[0]), 0.0))
     t1a = np.where(cond_ok, t1_cramer, -bq - sq)
     t1b = -bq + sq
     ca = t0[..., None] * v0 + t1a[..., None] * v1
@@ -257,7 +266,7 @@ def solve_planes(geom: RobotGeometry, r: np.ndarray) -> GlobalForward:
     K = 2 * N  # problem k = 2 i + s: pose i, sign s (0: n = +m, 1: n = -m)
     L = geom.R_p  # length scale of the polynomial (conditioning only)
     d = geom.d[:, :2] / L
-    l4 = geom.l4 / L
+    l4 = geom.legs.l4 / L  # per leg (3,)
     sc = _Scaled(d, l4)
     pps = [plane_problem(r, s) for s in (1.0, -1.0)]
     collinear = pps[0].collinear
@@ -315,8 +324,11 @@ class _Scaled:
     """Minimal stand-in of RobotGeometry for the scaled planar problem (d, l4 only)."""
 
     def __init__(self, d2, l4):
+        from types import SimpleNamespace
+
         self.d = np.concatenate([d2, np.zeros((3, 1))], axis=1)
-        self.l4 = l4
+        self.legs = SimpleNamespace(l4=_per_leg_l4(l4))
+        self.l4 = float(self.legs.l4[0] if np.all(self.legs.l4 == self.legs.l4[0]) else np.mean(l4))  # scale only
 
 
 def forward_kinematics_all(geom: RobotGeometry, actuated, fivebar="p") -> GlobalForward:

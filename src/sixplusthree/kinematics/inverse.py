@@ -110,8 +110,8 @@ def spherical_centres_from_pose(geom: RobotGeometry, position, rotation, beta) -
     Q = np.asarray(rotation, dtype=float)
     ang = geom.phi + np.asarray(beta, dtype=float)
     w = np.empty(ang.shape + (3,))
-    w[..., 0] = geom.d[:, 0] + geom.l4 * np.cos(ang)
-    w[..., 1] = geom.d[:, 1] + geom.l4 * np.sin(ang)
+    w[..., 0] = geom.d[:, 0] + geom.legs.l4 * np.cos(ang)
+    w[..., 1] = geom.d[:, 1] + geom.legs.l4 * np.sin(ang)
     w[..., 2] = geom.d[:, 2]
     return p[..., None, :] + w @ np.swapaxes(Q, -1, -2)
 

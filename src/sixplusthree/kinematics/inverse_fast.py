@@ -36,8 +36,8 @@ class FastInverse:
         self.u0 = [tuple(map(float, v)) for v in geom.u_0]
         self.d = [tuple(map(float, v)) for v in geom.d]
         self.phi = [float(x) for x in geom.phi]
-        self.l2, self.l3, self.l4, self.l5, self.l6, self.l7 = (
-            float(x) for x in (geom.l2, geom.l3, geom.l4, geom.l5, geom.l6, geom.l7))
+        L = geom.legs
+        self.lengths = [tuple(float(getattr(L, k)[i]) for k in ("l2", "l3", "l4", "l5", "l6", "l7")) for i in range(3)]
         self.eps = eps
 
     def solve(self, p, Q, beta) -> list[float]:
@@ -48,10 +48,10 @@ class FastInverse:
         Q = Q.tolist() if hasattr(Q, "tolist") else Q
         beta = beta.tolist() if hasattr(beta, "tolist") else beta
         cos, sin, atan2, sqrt = math.cos, math.sin, math.atan2, math.sqrt
-        l2, l3, l4, l5, l6, l7 = self.l2, self.l3, self.l4, self.l5, self.l6, self.l7
         (q00, q01, _), (q10, q11, _), (q20, q21, _) = Q
         out = [0.0] * 9
         for i in range(3):
+            l2, l3, l4, l5, l6, l7 = self.lengths[i]
             a = self.phi[i] + beta[i]
             dx, dy, _ = self.d[i]
             lx, ly = dx + l4 * cos(a), dy + l4 * sin(a)  # d_i - s_i4 in the platform frame (z' = 0)

@@ -49,8 +49,8 @@ def leg_vectors(geom: RobotGeometry, theta1, theta2, q_elbow, theta3, q_knee) ->
 
 def leg_jacobians(geom: RobotGeometry, lv: LegVectors) -> tuple[np.ndarray, np.ndarray]:
     """(J_i, W_i) of eqs. (10)-(13), each (..., 3, 3, 3)."""
-    k = geom.l7 / geom.l3
-    Ji = np.stack([lv.e2, lv.s3, -k * lv.s5], axis=-2)
+    k = geom.legs.l7 / geom.legs.l3  # (3,) per leg
+    Ji = np.stack([lv.e2, lv.s3, -k[:, None] * lv.s5], axis=-2)
     w11 = dot(lv.r - lv.s1, cross(lv.e2, lv.e1))
     w22 = dot(lv.s3, cross(lv.e2, lv.s2))
     w32 = (1.0 + k) * dot(lv.s5, cross(lv.s2, lv.e2))

@@ -108,7 +108,8 @@ def leg_inverse(geom: RobotGeometry, r: np.ndarray, branch=DEFAULT_BRANCH, eps: 
     theta1 = np.arctan2(dot(cross(geom.u_0, target), geom.e1), dot(geom.u_0, target))
     y = sgn * rho  # coordinate along u(theta1)
     # planar 2R: F -> E (l2) -> S (l3)
-    l2, l3 = geom.l2, geom.l3
+    L = geom.legs
+    l2, l3 = L.l2, L.l3
     c_e = (x * x + y * y - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
     status = np.where((status == OK) & (np.abs(c_e) > 1.0), OUT_OF_REACH, status)
     # q_e > 0 puts the elbow on the e1 side of F -> S when u points towards S (module doc)
@@ -116,11 +117,11 @@ def leg_inverse(geom: RobotGeometry, r: np.ndarray, branch=DEFAULT_BRANCH, eps: 
     theta2 = np.arctan2(y, x) - np.arctan2(l3 * np.sin(q_e), l2 + l3 * np.cos(q_e))
     phi3 = theta2 + q_e  # direction of link i3
     # five-bar: v = s2 + s7 (F -> G), find link i6 angle with |v - s6| = l5 (B.10)
-    vx = l2 * np.cos(theta2) - geom.l7 * np.cos(phi3)
-    vy = l2 * np.sin(theta2) - geom.l7 * np.sin(phi3)
-    Gc = 2.0 * geom.l6 * vx
-    Hc = 2.0 * geom.l6 * vy
-    Ic = geom.l5**2 - geom.l6**2 - (vx * vx + vy * vy)
+    vx = l2 * np.cos(theta2) - L.l7 * np.cos(phi3)
+    vy = l2 * np.sin(theta2) - L.l7 * np.sin(phi3)
+    Gc = 2.0 * L.l6 * vx
+    Hc = 2.0 * L.l6 * vy
+    Ic = L.l5**2 - L.l6**2 - (vx * vx + vy * vy)
     amp = np.hypot(Gc, Hc)
     ratio = np.where(amp > eps, -Ic / np.where(amp > eps, amp, 1.0), 2.0)
     status = np.where((status == OK) & (np.abs(ratio) > 1.0), FIVEBAR_OPEN, status)
@@ -136,8 +137,8 @@ def leg_inverse(geom: RobotGeometry, r: np.ndarray, branch=DEFAULT_BRANCH, eps: 
     x_root = np.where(dist_a <= dist_b, cand_b, cand_a)
     theta3 = p_root if b5 == "p" else x_root
     # link i5 direction from H to G
-    gx = vx - geom.l6 * np.cos(theta3)
-    gy = vy - geom.l6 * np.sin(theta3)
+    gx = vx - L.l6 * np.cos(theta3)
+    gy = vy - L.l6 * np.sin(theta3)
     q_k = np.arctan2(gy, gx) - theta3
     return LegSolution(
         theta1=_wrap(theta1),

@@ -85,7 +85,8 @@ class FastJacobians:
         self.u0 = [tuple(map(float, v)) for v in geom.u_0]
         self.e20 = [tuple(map(float, v)) for v in geom.e2_0]
         self.d = [tuple(map(float, v)) for v in geom.d]
-        self.l2, self.l3, self.l5, self.l6, self.l7 = (float(x) for x in (geom.l2, geom.l3, geom.l5, geom.l6, geom.l7))
+        L = geom.legs
+        self.lengths = [tuple(float(getattr(L, k)[i]) for k in ("l2", "l3", "l5", "l6", "l7")) for i in range(3)]
 
     def evaluate(self, position, rotation, theta1, theta2, q_elbow, theta3, q_knee):
         """(J, K) for p (3,) m, Q (3, 3) and the leg joint angles (each a length-3 sequence, rad)."""
@@ -96,8 +97,6 @@ class FastJacobians:
         Q = rotation.tolist() if hasattr(rotation, "tolist") else rotation
         args = [a.tolist() if hasattr(a, "tolist") else a for a in (theta1, theta2, q_elbow, theta3, q_knee)]
         nx, ny, nz = Q[0][2], Q[1][2], Q[2][2]
-        l2, l3, l5, l6, l7 = self.l2, self.l3, self.l5, self.l6, self.l7
-        k = l7 / l3
         Jrows, Krows = [], []
         q00, q01, q02 = Q[0]
         q10, q11, q12 = Q[1]
@@ -105,6 +104,8 @@ class FastJacobians:
         px, py, pz = p
         for i in range(3):
             t1, t2, qe, t3, qk = args[0][i], args[1][i], args[2][i], args[3][i], args[4][i]
+            l2, l3, l5, l6, l7 = self.lengths[i]
+            k = l7 / l3
             (e1x, e1y, e1z), (u0x, u0y, u0z), (f0x, f0y, f0z) = self.e1[i], self.u0[i], self.e20[i]
             Fx, Fy, Fz = self.F[i]
             dx, dy, dz = self.d[i]

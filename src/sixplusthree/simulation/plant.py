@@ -140,12 +140,13 @@ class ClosedAssembly:
 
     def _passive_legs(self, th) -> None:
         fk, q = self.fk, self.q
-        l2, l6, cos, sin, atan2 = fk.l2, fk.l6, math.cos, math.sin, math.atan2
+        cos, sin, atan2 = math.cos, math.sin, math.atan2
         for i in range(3):
+            l2, l6 = fk.l2[i], fk.l6[i]  # per leg
             t2, t3 = th[3 * i + 1], th[3 * i + 2]
             Ex, Ey = l2 * cos(t2), l2 * sin(t2)
             Hx, Hy = l6 * cos(t3), l6 * sin(t3)
-            if fk.parallelogram and fk.want_p[i]:
+            if fk.parallelogram[i] and fk.want_p[i]:
                 Gx, Gy = Ex + Hx, Ey + Hy
             else:
                 Gx, Gy = fk._fivebar_general(i, t3, Ex, Ey, Hx, Hy)
