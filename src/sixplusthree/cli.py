@@ -18,7 +18,7 @@ import warnings
 from .errors import SixPlusThreeError
 
 COMMANDS = ("urdf", "info", "ik", "fk", "singularity", "workspace", "dynamics", "simulate", "export", "view", "explore", "report",
-            "sweep", "path", "identify")
+            "sweep", "path", "identify", "calibrate")
 
 
 # Every float literal with a leading minus, so that ``--position-mm -1e2 0 350`` reads -1e2 as a

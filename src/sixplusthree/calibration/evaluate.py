@@ -11,23 +11,31 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..geometry import REFERENCE_POSITION, RobotGeometry
-from ..kinematics.forward import forward_kinematics
+from ..geometry import RobotGeometry
+from ..errors import ForwardKinematicsError
+from ..kinematics.forward_global import select_working, solutions
 from .measurements import Measurements, Setup
 
 ORIENTATION_WEIGHT_M = 0.1  # m per rad: a 0.01 deg error weighs like 17 um in the registration
 
 
-def forward_poses(geom: RobotGeometry, readings: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(p (N, 3), Q (N, 3, 3), beta (N, 3)) of readings (N, 9): FK from the reference pose,
-    InputError naming the first pose where it fails."""
+def forward_poses(geom: RobotGeometry, readings: np.ndarray, beta_limits=(0.0, np.pi)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(p (N, 3), Q (N, 3, 3), beta (N, 3)) of readings (N, 9): every real FK solution (the
+    sextic of :mod:`~sixplusthree.kinematics.forward_global`), the working one chosen by
+    :func:`~sixplusthree.kinematics.forward_global.select_working` (beta within its limits, the
+    smallest tilt); InputError naming the first pose without a solution."""
     th = geom.joint_angles(readings)
     n = th.shape[0]
-    res = forward_kinematics(geom, th, np.broadcast_to(REFERENCE_POSITION, (n, 3)), np.broadcast_to(np.eye(3), (n, 3, 3)))
-    bad = np.flatnonzero(res.status != 0)
-    if bad.size:
-        raise InputError(f"measured pose {bad[0] + 1}: the forward kinematics of its readings failed with this parameter set")
-    return res.position, res.rotation, res.beta
+    p, Q, beta = np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3))
+    for k in range(n):
+        try:
+            sols, _ = solutions(geom, th[k])
+            j = select_working(sols, beta_limits)
+        except (ForwardKinematicsError, ValueError):
+            raise InputError(f"measured pose {k + 1}: the forward kinematics of its readings has no solution "
+                             "with this parameter set") from None
+        p[k], Q[k], beta[k] = sols[j].position, sols[j].rotation, sols[j].beta
+    return p, Q, beta
 
 
 def kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -106,9 +114,10 @@ class Errors:
         return out
 
 
-def evaluate(geom: RobotGeometry, meas: Measurements, setup: Setup | None = None, refit: bool = True) -> Errors:
+def evaluate(geom: RobotGeometry, meas: Measurements, setup: Setup | None = None, refit: bool = True,
+             beta_limits=(0.0, np.pi)) -> Errors:
     """The errors of ``geom`` on ``meas`` (setup registered unless ``refit`` is False)."""
-    p, Q, _ = forward_poses(geom, meas.readings)
+    p, Q, _ = forward_poses(geom, meas.readings, beta_limits)
     s = register(p, Q, meas, setup) if (refit or setup is None) else setup
     dp, dq = pose_errors(s, p, Q, meas)
     return Errors(np.linalg.norm(dp, axis=-1), dq, s)

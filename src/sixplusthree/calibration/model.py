@@ -150,9 +150,11 @@ class IdentificationModel:
     def jacobian(self, x: np.ndarray, step: float = 1e-7) -> np.ndarray:
         """(9N, size) central-difference Jacobian, the columns grouped by :meth:`sparsity`
         (columns that share no residual are perturbed together)."""
-        S = self.sparsity()
+        if getattr(self, "_groups", None) is None:
+            self._S = self.sparsity()
+            self._groups = _colour(self._S)
+        S, groups = self._S, self._groups
         scale = self.x_scale()
-        groups = _colour(S)
         J = np.zeros(S.shape)
         for g in range(groups.max() + 1):
             cols = np.flatnonzero(groups == g)
@@ -206,7 +208,7 @@ class Identifiability:
     combinations: list[str]  # the null directions, each as its largest components
 
 
-def identifiability(names: list[str], Jr: np.ndarray, rcond: float = 1e-6) -> Identifiability:
+def identifiability(names: list[str], Jr: np.ndarray, rcond: float = 1e-4) -> Identifiability:
     """Rank by the singular values (relative threshold ``rcond``), then the pivoted QR names the
     columns that span the identifiable space; the rest are unidentifiable given them."""
     import scipy.linalg

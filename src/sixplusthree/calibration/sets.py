@@ -1,8 +1,8 @@
 """Parameter sets with per-leg corrections: the deviation vector, random "built robot"
 perturbations, and the YAML text of a loadable set (truth.yaml, calibrated.yaml).
 
-The deviation vector (:data:`KINDS`, 66 numbers, SI) is the ``per_leg`` section of the
-parameter set flattened in a fixed order: F_offset (9, m), e1_tilt (6, rad), l_e1, l2..l7 (21, m),
+The deviation vector (:data:`KINDS`, SI) is the ``per_leg`` section of the
+parameter set flattened in a fixed order (51 numbers): F_offset (9, m), e1_tilt (6, rad), l_e1, l2..l7 (21, m),
 d_offset (6, m), encoder_zero (9, rad). :func:`names` gives each entry a name such as
 ``leg2.F_offset.z`` or ``encoder_zero.theta_31``.
 """

@@ -1,0 +1,99 @@
+"""Kinematic calibration from measured poses: simulated measurements with a known truth, the
+identification (noise-free recovery, rank deficiency named), evaluation, and the measurement
+CSV read as hostile input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from sixplusthree.calibration import measurements as M
+from sixplusthree.calibration import model as MO
+from sixplusthree.calibration import poses, sets
+from sixplusthree.calibration.identify import IdentifyOptions, analyse
+from sixplusthree.geometry import RobotGeometry
+from sixplusthree.parameters import load_parameters
+
+
+@pytest.fixture(scope="module")
+def noise_free(tmp_path_factory):
+    """simulate (noise-free, 12 poses) then identify, through the command line."""
+    from sixplusthree.cli import main
+
+    root = tmp_path_factory.mktemp("calib")
+    assert main(["calibrate", "simulate", "--poses", "12", "--noise-mm", "0", "--noise-deg", "0", "--no-quantisation",
+                 "--out", str(root / "sim")]) == 0
+    assert main(["calibrate", "identify", "--measurements", str(root / "sim" / "measurements.csv"),
+                 "--truth", str(root / "sim" / "truth.yaml"), "--out", str(root / "id")]) == 0
+    return root
+
+
+def test_noise_free_recovery(noise_free):
+    s = json.loads((noise_free / "id" / "summary.json").read_text())
+    assert s["position_error_rms_before_m"] > 1e-3  # millimetres before
+    assert s["position_error_rms_after_m"] < 1e-9 and s["position_error_max_after_m"] < 1e-9
+    assert s["orientation_error_rms_after_rad"] < 1e-9
+    pe = s["parameter_error_max"]
+    # entries not touched by the weakly identifiable l6 + l7 direction held at nominal: to 1e-8 of 1 mm / 1 rad
+    for k in ("F_offset_m", "d_offset_m", "l2_m", "l3_m", "l4_m"):
+        assert pe[k] < 1e-11 * 1e3, (k, pe[k])
+    assert pe["e1_tilt_rad"] < 1e-8
+    # l_e1 does not move any joint of the kinematics: named, never guessed
+    assert {"leg1.l_e1", "leg2.l_e1", "leg3.l_e1"} <= set(s["unidentifiable_parameters"])
+    assert all(n not in s["identified_parameters"] for n in s["unidentifiable_parameters"])
+
+
+def test_calibrated_set_is_loadable_and_evaluates(noise_free, cli):
+    cal = noise_free / "id" / "calibrated.yaml"
+    params = load_parameters(cal)
+    assert params.per_leg is not None and params.name == "calibrated"
+    code, out, _ = cli("ik", "--params", str(cal), "--position-mm", "0", "0", "350", "--json")
+    assert code == 0
+    code, out, err = cli("calibrate", "evaluate", "--params", str(cal), "--measurements",
+                         str(noise_free / "sim" / "measurements.csv"), "--out", str(noise_free / "ev"))
+    assert code == 0, err
+    s = json.loads((noise_free / "ev" / "summary.json").read_text())
+    assert s["position_error_rms_m"] < 1e-9
+    code, _, _ = cli("calibrate", "evaluate", "--measurements", str(noise_free / "sim" / "measurements.csv"),
+                     "--out", str(noise_free / "ev0"))
+    assert json.loads((noise_free / "ev0" / "summary.json").read_text())["position_error_rms_m"] > 1e-3
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda rows: [r[:9] + r[10:] for r in rows], "missing column(s) x_m"),
+    (lambda rows: [rows[0]] + [r[:3] + ["nan"] + r[4:] for r in rows[1:]], "row 2, column theta_21: 'nan'"),
+    (lambda rows: rows[:4], "3 pose(s); at least 4 are needed"),
+])
+def test_bad_csv_is_one_line_exit_2(noise_free, cli, tmp_path, edit, words):
+    rows = [r.split(",") for r in (noise_free / "sim" / "measurements.csv").read_text().splitlines()]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(",".join(r) for r in edit(rows)) + "\n")
+    code, out, err = cli("calibrate", "identify", "--measurements", str(bad), "--out", str(tmp_path / "o"))
+    assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_one_orientation_names_what_it_cannot_identify():
+    """All poses at one orientation: the marker offset cannot be told from the measurement frame."""
+    params = load_parameters("prototype")
+    rng = np.random.default_rng(5)
+    dev = sets.random_deviation(rng)
+    dev[[sets.names().index(n) for n in MO.FRAME_FIXED]] = 0.0
+    truth = RobotGeometry.from_parameters(sets.with_per_leg(params, dev))
+    n = 12
+    p = np.array([0.0, 0.0, 0.35]) + rng.uniform(-0.08, 0.08, (n, 3))
+    Q = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    beta = rng.uniform(np.deg2rad(65), np.deg2rad(115), (n, 3))
+    meas = M.simulate(truth, M.simulated_setup(rng), p, Q, beta, 0, rng, 0.0, 0.0, orientation=False)
+    ident = analyse(IdentifyOptions(params, meas)).ident
+    bad = set(ident.unidentifiable)
+    assert len(bad & {"marker.x", "marker.y", "marker.z", "frame.t.x", "frame.t.y", "frame.t.z"}) >= 3, bad
+    assert set(ident.identifiable).isdisjoint(bad) and ident.rank == len(ident.identifiable)
+
+
+def test_random_feasible_poses_are_feasible(robot_proto):
+    from sixplusthree.model.feasibility import FeasibilityChecker
+
+    P = poses.random_feasible(robot_proto, 10, np.random.default_rng(0))
+    assert len(P) == 10 and FeasibilityChecker(robot_proto).check_poses(P.p, P.Q, P.beta).ok.all()
