@@ -10,9 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import ForwardKinematicsError, InputError
 from ..geometry import RobotGeometry
-from ..errors import ForwardKinematicsError
 from ..kinematics.forward_global import select_working, solutions
 from .measurements import Measurements, Setup
 

@@ -18,7 +18,7 @@ from ..study import Study
 from . import sets
 from .evaluate import Errors, _rotvec, evaluate, forward_poses, register
 from .measurements import Measurements
-from .model import FRAME_FIXED, IdentificationModel, Identifiability, identifiability, reduced_jacobian
+from .model import FRAME_FIXED, Identifiability, IdentificationModel, identifiability, reduced_jacobian
 
 
 @dataclass(frozen=True)
