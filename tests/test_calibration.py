@@ -42,7 +42,8 @@ def test_noise_free_recovery(noise_free):
     assert pe["e1_tilt_rad"] < 1e-8
     # l_e1 does not move any joint of the kinematics: named, never guessed
     assert {"leg1.l_e1", "leg2.l_e1", "leg3.l_e1"} <= set(s["unidentifiable_parameters"])
-    assert all(n not in s["identified_parameters"] for n in s["unidentifiable_parameters"])
+    assert all(n + "_m" not in s["identified_parameters"] for n in s["unidentifiable_parameters"])
+    assert "leg2.F_offset.x_m" in s["identified_parameters"] and "encoder_zero.theta_11_rad" in s["identified_parameters"]
 
 
 def test_calibrated_set_is_loadable_and_evaluates(noise_free, cli):
@@ -86,7 +87,7 @@ def test_one_orientation_names_what_it_cannot_identify():
     Q = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
     beta = rng.uniform(np.deg2rad(65), np.deg2rad(115), (n, 3))
     meas = M.simulate(truth, M.simulated_setup(rng), p, Q, beta, 0, rng, 0.0, 0.0, orientation=False)
-    ident = analyse(IdentifyOptions(params, meas)).ident
+    ident = analyse(params, IdentifyOptions(meas)).ident
     bad = set(ident.unidentifiable)
     assert len(bad & {"marker.x", "marker.y", "marker.z", "frame.t.x", "frame.t.y", "frame.t.z"}) >= 3, bad
     assert set(ident.identifiable).isdisjoint(bad) and ident.rank == len(ident.identifiable)
@@ -97,3 +98,25 @@ def test_random_feasible_poses_are_feasible(robot_proto):
 
     P = poses.random_feasible(robot_proto, 10, np.random.default_rng(0))
     assert len(P) == 10 and FeasibilityChecker(robot_proto).check_poses(P.p, P.Q, P.beta).ok.all()
+
+
+def test_jig_recovers_the_encoder_zeros_to_the_quantisation_step(cli, tmp_path):
+    from sixplusthree.calibration import jig
+    from sixplusthree.simulation.encoder import angle_from_counts, counts_from_angle
+
+    params = load_parameters("prototype")
+    rng = np.random.default_rng(2)
+    zeros = rng.uniform(-np.deg2rad(2), np.deg2rad(2), 9)
+    readings = angle_from_counts(counts_from_angle(jig.jig_joint_angles(params) + zeros))
+    (tmp_path / "jig.csv").write_bytes(jig.readings_csv(readings))
+    code, out, err = cli("calibrate", "jig", "--readings", str(tmp_path / "jig.csv"), "--out", str(tmp_path / "j"))
+    assert code == 0, err
+    cal = load_parameters(tmp_path / "j" / "calibrated.yaml")
+    step = 2 * np.pi / params.motor.encoder_counts
+    assert np.max(np.abs(np.array(cal.per_leg.encoder_zero) - zeros)) <= step / 2 + 1e-12
+    # the calibrated set reads the jig's readings as the jig's joint angles
+    g = RobotGeometry.from_parameters(cal)
+    assert np.allclose(g.joint_angles(readings), jig.jig_joint_angles(params), atol=step / 2 + 1e-12, rtol=0)
+    (tmp_path / "bad.csv").write_text("theta_11,theta_12\n0,0\n")
+    code, _, err = cli("calibrate", "jig", "--readings", str(tmp_path / "bad.csv"), "--out", str(tmp_path / "j2"))
+    assert code == 2 and "missing column(s) theta_13" in err and len(err.strip().splitlines()) == 1

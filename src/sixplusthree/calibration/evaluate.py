@@ -107,7 +107,7 @@ class Errors:
     def summary(self) -> dict:
         """position_error_rms_m, position_error_max_m, orientation_error_rms_rad (with orientations)."""
         out = {"position_error_rms_m": float(np.sqrt(np.mean(self.position ** 2))),
-               "position_error_max_m": float(np.max(self.position)), "poses": int(self.position.size)}
+               "position_error_max_m": float(np.max(self.position)), "poses_count": int(self.position.size)}
         if self.orientation is not None:
             out["orientation_error_rms_rad"] = float(np.sqrt(np.mean(self.orientation ** 2)))
         return out

@@ -23,9 +23,9 @@ from .model import FRAME_FIXED, Identifiability, IdentificationModel, identifiab
 
 @dataclass(frozen=True)
 class IdentifyOptions:
-    """The measurements, the nominal set, and optionally the true deviation (for the recovery errors)."""
+    """The measurements and optionally the true deviation (for the recovery errors); the nominal
+    set is the robot's."""
 
-    params: RobotParameters
     measurements: Measurements
     truth: np.ndarray | None = None  # (sets.SIZE,) deviation of the true robot
     name: str = "calibrated"
@@ -42,6 +42,7 @@ class IdentifyResult:
     """Everything ``calibrate identify`` writes."""
 
     options: IdentifyOptions
+    params: RobotParameters
     deviation: np.ndarray
     setup_vector: np.ndarray
     ident: Identifiability
@@ -53,12 +54,13 @@ class IdentifyResult:
     names: list[str] = field(default_factory=list)
 
     def identified(self) -> dict[str, float]:
-        """{name: value} of every identified robot entry (deviations, SI) and setup entry."""
-        out = {n: float(v) for n, v, f in zip(sets.names(), self.deviation, self.free, strict=True) if f}
+        """{name_unit: value} of every identified robot entry (deviations, SI) and setup entry."""
         from .measurements import SETUP_NAMES
+        from .model import unit_name
 
+        out = {unit_name(n): float(v) for n, v, f in zip(sets.names(), self.deviation, self.free, strict=True) if f}
         m = 12 if self.options.measurements.has_orientation else 9
-        out |= {n: float(v) for n, v in zip(SETUP_NAMES[:m], self.setup_vector[:m], strict=True)
+        out |= {unit_name(n): float(v) for n, v in zip(SETUP_NAMES[:m], self.setup_vector[:m], strict=True)
                 if n not in self.ident.unidentifiable}
         return out
 
@@ -85,7 +87,7 @@ class IdentifyResult:
              "unidentifiable_combinations": list(self.ident.combinations),
              "frame_fixed_parameters": list(FRAME_FIXED),
              "condition_number": self.ident.condition_number,
-             "rank": self.ident.rank,
+             "identification_rank": self.ident.rank,
              "poses_used": len(self.options.measurements),
              "residual_rms_rad": self.residual_rms_rad,
              "identify_time_s": self.seconds}
@@ -117,10 +119,10 @@ class Analysis:
     ident: Identifiability
 
 
-def analyse(options: IdentifyOptions) -> Analysis:
+def analyse(params: RobotParameters, options: IdentifyOptions) -> Analysis:
     """Register the nominal robot (the "before" errors; the setup and the nuisance angles by
     least squares with the robot held nominal) and analyse identifiability there."""
-    params, meas = options.params, options.measurements
+    meas = options.measurements
     nominal = RobotGeometry.from_parameters(params)
     lims = params.redundancy.beta_limits
     before = evaluate(nominal, meas, beta_limits=lims)
@@ -142,8 +144,8 @@ def compute(robot, options: IdentifyOptions, progress: bool = False) -> Identify
     """:func:`analyse`, then identify the identifiable entries (the unidentifiable ones held at
     nominal) and evaluate the calibrated set on the same poses (the "after" errors)."""
     t0 = time.perf_counter()
-    params, meas = options.params, options.measurements
-    a = analyse(options)
+    params, meas = robot.params, options.measurements
+    a = analyse(params, options)
     model, ident = a.model, a.ident
     robot_names = [n for n, f in zip(sets.names(), model.free, strict=True) if f]
     keep = np.array([n not in ident.unidentifiable for n in robot_names])
@@ -155,7 +157,7 @@ def compute(robot, options: IdentifyOptions, progress: bool = False) -> Identify
     dev, setup, _, _ = model2.split(x2)
     res = model2.residuals(x2)
     after = evaluate(model2.geometry(dev), meas, setup, beta_limits=params.redundancy.beta_limits)
-    return IdentifyResult(options=options, deviation=dev, setup_vector=after.setup.vector, ident=ident, free=free2,
+    return IdentifyResult(options=options, params=params, deviation=dev, setup_vector=after.setup.vector, ident=ident, free=free2,
                           before=a.before, after=after, residual_rms_rad=float(np.sqrt(np.mean(res ** 2))),
                           seconds=time.perf_counter() - t0, names=sets.names())
 
@@ -164,8 +166,8 @@ def calibrated_text(result: IdentifyResult) -> str:
     """calibrated.yaml: the nominal set with the identified per_leg section."""
     o = result.options
     return sets.parameter_text(
-        o.params, result.deviation, o.name,
-        f"{o.params.name} calibrated from {len(o.measurements)} measured poses",
+        result.params, result.deviation, o.name,
+        f"{result.params.name} calibrated from {len(o.measurements)} measured poses",
         f"calibrate identify: {len(o.measurements)} poses, position RMS after {result.after.summary()['position_error_rms_m']:.3g} m; "
         f"unidentifiable entries held at nominal: {', '.join(result.ident.unidentifiable) or 'none'}; "
         f"frame-defining entries held at zero: {', '.join(FRAME_FIXED)}")
@@ -199,9 +201,9 @@ def write(result: IdentifyResult, out) -> None:
     out.write("singular_values.png", png_bytes(fig))
     plt.close(fig)
     s = result.summary()
-    lines = [f"# Kinematic calibration of {result.options.params.name}", "",
+    lines = [f"# Kinematic calibration of {result.params.name}", "",
              f"{s['poses_used']} poses ({'positions and orientations' if result.after.orientation is not None else 'positions only'}), "
-             f"rank {s['rank']}, condition number {s['condition_number']:.4g}, {s['identify_time_s']:.2f} s.", "",
+             f"rank {s['identification_rank']}, condition number {s['condition_number']:.4g}, {s['identify_time_s']:.2f} s.", "",
              "| | before (nominal) | after (calibrated) |", "|---|---|---|",
              f"| position error RMS (mm) | {s['position_error_rms_before_m'] * 1e3:.4g} | {s['position_error_rms_after_m'] * 1e3:.4g} |",
              f"| position error max (mm) | {result.before.summary()['position_error_max_m'] * 1e3:.4g} | "
@@ -216,4 +218,4 @@ def write(result: IdentifyResult, out) -> None:
 
 
 IDENTIFY = Study(name="calibrate.identify", title="kinematic calibration from measured poses",
-                 options=IdentifyOptions, compute=compute, write=write, needs_robot=False)
+                 options=IdentifyOptions, compute=compute, write=write)

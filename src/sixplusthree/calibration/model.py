@@ -45,6 +45,11 @@ def typical_scale(names: list[str]) -> np.ndarray:
     return np.array(out)
 
 
+def unit_name(name: str) -> str:
+    """The name with its SI unit suffix, for JSON keys: ``leg1.F_offset.x_m``, ``frame.r.z_rad``."""
+    return f"{name}_{'rad' if typical_scale([name])[0] == 1e-2 else 'm'}"
+
+
 @dataclass
 class IdentificationModel:
     """The residual function of N measured poses for a nominal parameter set.

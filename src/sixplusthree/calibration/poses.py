@@ -77,21 +77,143 @@ def observability(Jr: np.ndarray, rank: int | None = None) -> float:
 
 
 def greedy_plan(blocks: list[np.ndarray], n: int, rank: int) -> list[int]:
-    """Indices of ``n`` candidate poses chosen greedily to maximise O1 of the stacked rows
-    (``blocks[k]``: candidate k's rows of the scaled reduced Jacobian), then improved by
-    exchanges (each chosen pose swapped for the best candidate while O1 grows)."""
+    """Indices of ``n`` candidate poses chosen greedily to maximise log det of the information
+    matrix of the stacked rows (``blocks[k]``: candidate k's rows of the scaled reduced
+    Jacobian), i.e. the product of its singular values (O1). ``rank`` is the column count."""
     chosen: list[int] = []
-    M = np.zeros((blocks[0].shape[1],) * 2)
-    eps = 1e-12
+    m = blocks[0].shape[1]
+    # a small prior keeps log det finite before the poses span every direction
+    M = 1e-6 * np.mean([np.trace(B.T @ B) for B in blocks]) / m * np.eye(m)
     for _ in range(n):
+        # det(M + B^T B) = det(M) det(I + B M^-1 B^T): rank-9 updates, one 9 x 9 determinant per candidate
+        Minv = np.linalg.inv(M)
         best, val = -1, -np.inf
         for k, B in enumerate(blocks):
             if k in chosen:
                 continue
-            ev = np.linalg.eigvalsh(M + B.T @ B)
-            v = float(np.sum(np.log(np.maximum(ev[-rank:], eps))))
+            v = np.linalg.slogdet(np.eye(B.shape[0]) + B @ Minv @ B.T)[1]
             if v > val:
                 best, val = k, v
         chosen.append(best)
         M = M + blocks[best].T @ blocks[best]
     return chosen
+
+
+POSE_COLUMNS = ("x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad", "beta1_rad", "beta2_rad", "beta3_rad")
+
+
+def read_poses(path, flag: str = "--poses-file") -> Poses:
+    """Poses of a CSV written by :meth:`Poses.csv` (``calibrate plan``); one-line InputErrors."""
+    import csv
+    import io
+    import math
+    from pathlib import Path
+
+    import pinocchio as pin
+
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{flag} {path}: cannot read it ({type(exc).__name__})") from None
+    rows = [r for r in csv.reader(io.StringIO(text)) if r]
+    if not rows or [c.strip() for c in rows[0]] != list(POSE_COLUMNS):
+        raise InputError(f"{flag} {path}: the header must be {','.join(POSE_COLUMNS)}")
+    try:
+        data = np.array([[float(v) for v in r] for r in rows[1:]])
+    except ValueError:
+        raise InputError(f"{flag} {path}: a value is not a number") from None
+    if data.ndim != 2 or data.shape[0] < 1 or data.shape[1] != 9 or not np.all(np.isfinite(data)):
+        raise InputError(f"{flag} {path}: need at least one row of 9 finite numbers")
+    if np.any(np.abs(data[:, 3:]) > math.pi):
+        raise InputError(f"{flag} {path}: angles must lie in [-pi, pi] rad")
+    Q = np.array([pin.rpy.rpyToMatrix(*r) for r in data[:, 3:6]])
+    return Poses(data[:, :3].copy(), Q, data[:, 6:9].copy())
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Planned and random poses with their observability (O1, mean log singular value of the
+    scaled reduced identification Jacobian over the identifiable entries) and condition numbers."""
+
+    planned: Poses
+    random: Poses
+    o1_planned: float
+    o1_random: float
+    cond_planned: float
+    cond_random: float
+    identifiable: list[str]
+    candidates: int
+
+    def summary(self) -> dict:
+        """summary.json of ``calibrate plan``."""
+        return {"poses": len(self.planned), "candidates": self.candidates,
+                "observability_index_planned": self.o1_planned, "observability_index_random": self.o1_random,
+                "condition_number_planned": self.cond_planned, "condition_number_random": self.cond_random,
+                "observability_index": "O1 (Borm and Menq): mean log of the singular values of the scaled reduced "
+                                       "identification Jacobian over the identifiable entries",
+                "identifiable_parameters": self.identifiable}
+
+
+def _blocks(robot, P: Poses, orientation: bool):
+    """Per pose the rows (9, m) of the scaled identification Jacobian at the nominal robot with
+    the pose's own nuisance angles projected out, and the names of its m columns."""
+    from ..geometry import RobotGeometry
+    from . import measurements as M
+    from . import sets
+    from .model import FRAME_FIXED, IdentificationModel
+
+    params = robot.params
+    geom = RobotGeometry.from_parameters(params)
+    setup = M.Setup(np.zeros(12))
+    meas = M.simulate(geom, setup, P.p, P.Q, P.beta, 0, np.random.default_rng(0), 0.0, 0.0, orientation=orientation)
+    free = np.array([n not in FRAME_FIXED for n in sets.names()])
+    model = IdentificationModel(params, meas, free, np.zeros(sets.SIZE))
+    rv = None if orientation else _rotvec_of(P.Q)
+    x = model.pack(np.zeros(sets.SIZE), setup, P.beta, rv)
+    J = model.jacobian(x)
+    m = model.n_robot + model.n_setup
+    Jp = J[:, :m] * model.x_scale()[:m]
+    out = []
+    o = m
+    for k in range(len(P)):
+        rows = slice(9 * k, 9 * k + 9)
+        cols = [o + 3 * k + i for i in range(3)]
+        if not orientation:
+            cols += [o + 3 * len(P) + 3 * k + i for i in range(3)]
+        N = J[rows][:, cols]
+        B = Jp[rows]
+        coef, *_ = np.linalg.lstsq(N, B, rcond=None)
+        out.append(B - N @ coef)
+    return out, model.parameter_names()
+
+
+def _rotvec_of(Q):
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(Q).as_rotvec()
+
+
+def _index(blocks: list[np.ndarray], keep: np.ndarray) -> tuple[float, float]:
+    s = np.linalg.svd(np.concatenate([b[:, keep] for b in blocks]), compute_uv=False)
+    return float(np.mean(np.log(s))), float(s[0] / s[-1])
+
+
+def plan(robot, n: int, rng: np.random.Generator, candidates: int | None = None, orientation: bool = True) -> Plan:
+    """``n`` poses chosen among ``candidates`` random feasible ones (default 10 n) to maximise
+    O1 over the identifiable entries (greedy D-optimal selection, which maximises the product of
+    the singular values), beside ``n`` other random feasible poses."""
+    from .model import identifiability
+
+    m = candidates or 10 * n
+    if m < n:
+        raise InputError(f"--candidates {m}: need at least --poses {n}")
+    cand = random_feasible(robot, m, rng)
+    rand = random_feasible(robot, n, rng)
+    blocks, names = _blocks(robot, cand, orientation)
+    ident = identifiability(names, np.concatenate(blocks))
+    keep = np.array([c in ident.identifiable for c in names])
+    chosen = greedy_plan([b[:, keep] for b in blocks], n, int(keep.sum()))
+    rblocks, _ = _blocks(robot, rand, orientation)
+    o1p, cp = _index([blocks[k] for k in chosen], keep)
+    o1r, cr = _index(rblocks, keep)
+    return Plan(cand.take(np.array(chosen)), rand, o1p, o1r, cp, cr, ident.identifiable, m)

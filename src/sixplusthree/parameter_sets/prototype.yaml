@@ -88,7 +88,12 @@ inertia:
     # (counterweights.csv, 50 mm grid), rounded
     - {link: link2, position: -0.06615, mass: 0.6803}   # on a rear extension of link i2 behind F_i
     - {link: link6, position: 0.04447, mass: 0.253}   # on link i6, which points away from S_i (parallel to link i7)
+jig:                          # the configuration the calibration jig imposes on all nine DOF (Sec. X)
+  position: [0.0, 0.0, 0.35]  # m, the reference position of Sec. VII-B
+  rpy: [0.0, 0.0, 0.0]        # rad, platform level (Q = I)
+  beta: [1.5707963267948966, 1.5707963267948966, 1.5707963267948966]   # 90 deg, mid-range of beta_limits
 sources:
+  jig: estimate; Sec. X describes the jig (a peg from the base to the platform that constrains all nine DOF) but not its configuration; the reference pose of Sec. VII-B with beta mid-range is assumed
   geometry: Section VII of the paper
   limits: Section VII-A of the paper
   motor: Section IX (EC 90 flat 260 W, 16384 counts/turn); mass, rotor inertia, nominal and stall torque from the data sheet of variant 500267 (as quoted in third-party code of maxon's product page and 2022 EC-flat catalogue); peak torque and velocity limit estimates
