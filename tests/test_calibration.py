@@ -120,3 +120,29 @@ def test_jig_recovers_the_encoder_zeros_to_the_quantisation_step(cli, tmp_path):
     (tmp_path / "bad.csv").write_text("theta_11,theta_12\n0,0\n")
     code, _, err = cli("calibrate", "jig", "--readings", str(tmp_path / "bad.csv"), "--out", str(tmp_path / "j2"))
     assert code == 2 and "missing column(s) theta_13" in err and len(err.strip().splitlines()) == 1
+
+
+def test_noisy_planned_poses_calibrate_to_tens_of_micrometres(cli, tmp_path):
+    """0.02 mm / 0.005 deg noise and 16384-count encoders, 40 planned poses: the held-out error of
+    the calibrated model (noise-free held-out poses of the same truth, another pose seed) is at
+    most 0.05 mm and 0.01 deg RMS; planned poses have the larger O1 and the smaller error."""
+    out = {}
+    code, _, err = cli("calibrate", "plan", "--poses", "40", "--out", str(tmp_path / "plan"))
+    assert code == 0, err
+    plan = json.loads((tmp_path / "plan" / "summary.json").read_text())
+    assert plan["observability_index_planned"] > plan["observability_index_random"]
+    assert cli("calibrate", "simulate", "--poses", "40", "--pose-seed", "9", "--noise-mm", "0", "--noise-deg", "0",
+               "--no-quantisation", "--out", str(tmp_path / "held"))[0] == 0
+    for kind, f in (("planned", "poses.csv"), ("random", "random_poses.csv")):
+        assert cli("calibrate", "simulate", "--poses-file", str(tmp_path / "plan" / f), "--out", str(tmp_path / kind))[0] == 0
+        code, _, err = cli("calibrate", "identify", "--measurements", str(tmp_path / kind / "measurements.csv"),
+                           "--out", str(tmp_path / f"id_{kind}"))
+        assert code == 0, err
+        assert cli("calibrate", "evaluate", "--params", str(tmp_path / f"id_{kind}" / "calibrated.yaml"), "--measurements",
+                   str(tmp_path / "held" / "measurements.csv"), "--out", str(tmp_path / f"ev_{kind}"))[0] == 0
+        out[kind] = json.loads((tmp_path / f"ev_{kind}" / "summary.json").read_text())
+    before = json.loads((tmp_path / "id_planned" / "summary.json").read_text())["position_error_rms_before_m"]
+    assert before > 1e-3  # millimetres before
+    assert out["planned"]["position_error_rms_m"] <= 0.05e-3
+    assert out["planned"]["orientation_error_rms_rad"] <= np.deg2rad(0.01)
+    assert out["planned"]["position_error_rms_m"] < out["random"]["position_error_rms_m"]

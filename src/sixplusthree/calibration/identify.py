@@ -103,9 +103,10 @@ class IdentifyResult:
 def _solve(model: IdentificationModel, x0: np.ndarray, max_iterations: int) -> np.ndarray:
     from scipy.optimize import least_squares
 
+    # MINPACK's Levenberg-Marquardt (QR of the Jacobian): the trust-region reflective solver's
+    # dense SVD per step cost seconds here
     sol = least_squares(model.residuals, x0, jac=lambda x: model.jacobian(x), x_scale=model.x_scale(),
-                        method="trf", tr_solver="exact", xtol=1e-15, ftol=1e-15, gtol=1e-15,
-                        max_nfev=max_iterations)
+                        method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=max_iterations)
     return sol.x
 
 
