@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +20,9 @@ from . import sets
 from .evaluate import Errors, _rotvec, evaluate, forward_poses, register
 from .measurements import Measurements
 from .model import FRAME_FIXED, Identifiability, IdentificationModel, identifiability, reduced_jacobian
+
+if TYPE_CHECKING:
+    from ..model.loading import Robot
 
 
 @dataclass(frozen=True)
@@ -141,7 +145,7 @@ def analyse(params: RobotParameters, options: IdentifyOptions) -> Analysis:
     return Analysis(before=before, model=model, x=x, ident=ident)
 
 
-def compute(robot, options: IdentifyOptions, progress: bool = False) -> IdentifyResult:
+def compute(robot: Robot, options: IdentifyOptions, progress: bool = False) -> IdentifyResult:
     """:func:`analyse`, then identify the identifiable entries (the unidentifiable ones held at
     nominal) and evaluate the calibrated set on the same poses (the "after" errors)."""
     t0 = time.perf_counter()

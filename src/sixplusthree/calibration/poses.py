@@ -6,11 +6,15 @@ divided by the number of parameters), with beta as free excitation."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import InputError
 from ..geometry import REFERENCE_POSITION
+
+if TYPE_CHECKING:
+    from ..model.loading import Robot
 
 BOX_M = np.array([0.08, 0.08, 0.06])  # half-widths of the sampled position box about the reference (m)
 TILT_RAD = 0.35  # roll, pitch and yaw sampled in +-TILT_RAD
@@ -42,7 +46,7 @@ class Poses:
         return (",".join(cols) + "\n" + "".join(",".join(f"{v:.17g}" for v in r) + "\n" for r in rows)).encode()
 
 
-def random_feasible(robot, n: int, rng: np.random.Generator, max_tries: int = 50) -> Poses:
+def random_feasible(robot: Robot, n: int, rng: np.random.Generator, max_tries: int = 50) -> Poses:
     """``n`` random poses that the feasibility engine accepts (limits and collisions)."""
     import pinocchio as pin
 
@@ -154,7 +158,7 @@ class Plan:
                 "identifiable_parameters": self.identifiable}
 
 
-def _blocks(robot, P: Poses, orientation: bool):
+def _blocks(robot: Robot, P: Poses, orientation: bool):
     """Per pose the rows (9, m) of the scaled identification Jacobian at the nominal robot with
     the pose's own nuisance angles projected out, and the names of its m columns."""
     from ..geometry import RobotGeometry
@@ -198,7 +202,7 @@ def _index(blocks: list[np.ndarray], keep: np.ndarray) -> tuple[float, float]:
     return float(np.mean(np.log(s))), float(s[0] / s[-1])
 
 
-def plan(robot, n: int, rng: np.random.Generator, candidates: int | None = None, orientation: bool = True) -> Plan:
+def plan(robot: Robot, n: int, rng: np.random.Generator, candidates: int | None = None, orientation: bool = True) -> Plan:
     """``n`` poses chosen among ``candidates`` random feasible ones (default 10 n) to maximise
     O1 over the identifiable entries (greedy D-optimal selection, which maximises the product of
     the singular values), beside ``n`` other random feasible poses."""
