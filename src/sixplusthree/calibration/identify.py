@@ -159,6 +159,18 @@ def compute(robot: Robot, options: IdentifyOptions, progress: bool = False) -> I
     free2[np.flatnonzero(model.free)[~keep]] = False
     model2 = IdentificationModel(params, meas, free2, model.base_deviation)
     x2 = _solve(model2, model2.pack(dev, setup, beta, rv), options.max_iterations)
+    # restart the nuisance angles from the forward kinematics of the model found: a beta (or,
+    # positions only, an orientation) can end on the far side of its circle, a neighbouring
+    # minimum the restart leaves (positions only, 40 planned poses: 3.5e-4 -> 6.4e-5 rad)
+    dev, setup, _, _ = model2.split(x2)
+    try:
+        _, Qf, bf = forward_poses(model2.geometry(dev), meas.readings, params.redundancy.beta_limits)
+        x3 = _solve(model2, model2.pack(dev, setup, bf, None if meas.has_orientation else _rotvec(Qf)),
+                    options.max_iterations)
+        if np.sum(model2.residuals(x3) ** 2) < np.sum(model2.residuals(x2) ** 2):
+            x2 = x3
+    except InputError:  # the model found has no FK for a pose: keep the first solve
+        pass
     dev, setup, _, _ = model2.split(x2)
     res = model2.residuals(x2)
     after = evaluate(model2.geometry(dev), meas, setup, beta_limits=params.redundancy.beta_limits)
