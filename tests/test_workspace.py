@@ -113,7 +113,7 @@ def test_workspaces_keep_the_120_degree_symmetry_and_collisions_shrink_them(robo
         assert np.mean(r.last == np.roll(r.last, 12, axis=1)) > 0.99
     assert np.all(oc.last <= of.last) and np.any(oc.last < of.last)
     s = oc.summary()
-    assert s["torsion_span_deg"] <= of.summary()["torsion_span_deg"]
+    assert s["torsion_span_rad"] <= of.summary()["torsion_span_rad"]
 
 
 def test_summary_keys_and_cli(tmp_path, robot_paper):
@@ -131,8 +131,8 @@ def test_summary_keys_and_cli(tmp_path, robot_paper):
     assert main(["workspace", "orientational", "--params", "paper_workspace", "--step-deg", "30", "--jobs", "1",
                  "--ignore-collisions", "--out", str(out)]) == 0
     s = json.loads((out / "summary.json").read_text())
-    for k in ("torsion_span_deg", "torsion_interval_deg", "zero_torsion_max_tilt_deg", "zero_torsion_min_tilt_deg",
-              "tilt_by_azimuth_deg", "stopped_by", "resolution", "collision_model", "ignore_collisions"):
+    for k in ("torsion_span_rad", "torsion_interval_rad", "zero_torsion_max_tilt_rad", "zero_torsion_min_tilt_rad",
+              "tilt_by_azimuth", "stopped_by", "resolution", "collision_model", "ignore_collisions"):
         assert k in s
     bad = tmp_path / "bad"
     assert main(["workspace", "translational", "--step-mm", "0", "--out", str(bad)]) == 2
@@ -171,9 +171,9 @@ def test_counterpart_orientational_workspace_stops_at_its_type_II_singularities(
 
     cp = compute(robot_paper, OrientationalOptions(step_deg=15, counterpart=True, jobs=1)).summary()
     red = compute(robot_paper, OrientationalOptions(step_deg=15, jobs=1)).summary()
-    assert cp["zero_torsion_max_tilt_deg"] is None and cp["torsion_span_deg"] == 0.0
+    assert cp["zero_torsion_max_tilt_rad"] is None and cp["torsion_span_rad"] == 0.0
     assert cp["stopped_by"].get("type_II", 0) > sum(cp["stopped_by"].values()) / 2
-    assert 0.0 < cp["max_tilt_any_deg"] < red["zero_torsion_max_tilt_deg"]
+    assert 0.0 < cp["max_tilt_any_rad"] < red["zero_torsion_max_tilt_rad"]
     assert "type_II" not in red["stopped_by"]
 
 
@@ -199,3 +199,14 @@ def test_refined_march_equals_plain_with_the_full_collision_model(robot_proto):
         np.testing.assert_array_equal(a.stopped_by, b.stopped_by)
         assert a.pairs == b.pairs and a.anomalies == 0 and a.evaluations < b.evaluations
         assert (b.stopped_by == "collision").sum() > 20
+
+
+def test_every_limit_has_one_colour_in_every_figure():
+    """The limits that stop a ray keep one colour across the translational and orientational figures."""
+    from sixplusthree.figures import LIMIT_COLOURS, limit_colour
+    from sixplusthree.model.feasibility import LIMITS
+
+    assert set(LIMITS) | {"type_II"} <= set(LIMITS_COLOURED := LIMIT_COLOURS)
+    named = [limit_colour(n) for n in (*LIMITS, "type_II")]
+    assert len(set(named)) == len(named)  # distinct
+    assert limit_colour("not a limit") == "black" and LIMITS_COLOURED["max"] == LIMITS_COLOURED["range"]
