@@ -65,8 +65,8 @@ def test_per_leg_ik_fk_round_trip(per_leg_file):
     fk = forward_kinematics(g, ik.actuated, p, Q)
     assert np.max(np.abs(fk.position - p)) < 1e-9 and np.max(np.abs(fk.rotation - Q)) < 1e-9
     assert np.max(np.abs(fk.beta - beta)) < 1e-9
-    fast_inv = FastInverse(g)
     for compiled in (False, True):
+        fast_inv = FastInverse(g, compiled=compiled)
         ff = FastForward(g, compiled=compiled)
         for k in range(5):
             assert np.allclose(fast_inv.solve(p[k], Q[k], beta[k]), ik.actuated[k], rtol=0, atol=1e-12)

@@ -52,6 +52,38 @@ def test_fast_inverse_equals_batch_ik(robot):
     assert n > 80
 
 
+def test_compiled_fast_inverse_equals_python_route(robot):
+    """The numba kernel against FastInverse's Python route on 600 poses, every branch of each leg
+    and unreachable poses (the same leg and reason raised, never NaN)."""
+    from sixplusthree.kinematics.inverse import BRANCHES
+
+    rng = np.random.default_rng(3)
+    lo, hi = robot.params.redundancy.beta_limits
+    pairs = [(FastInverse(robot.geometry, compiled=False), FastInverse(robot.geometry))]
+    pairs += [(FastInverse(robot.geometry, branch=br, compiled=False), FastInverse(robot.geometry, branch=br))
+              for br in ((BRANCHES[1], BRANCHES[6], BRANCHES[3]), BRANCHES[5])]
+    if not pairs[0][1].compiled:
+        pytest.skip("numba is not installed")
+    ok = failed = 0
+    for k in range(600):
+        py, jit = pairs[k % len(pairs)]
+        p = REFERENCE_POSITION + rng.uniform(-0.25, 0.25, 3)
+        Q = rpy_matrix(*rng.uniform(-0.8, 0.8, 3))
+        b = rng.uniform(lo, hi, 3)
+        try:
+            ref = py.solve(p, Q, b)
+        except UnreachablePoseError as exc:
+            with pytest.raises(UnreachablePoseError) as got:
+                jit.solve(p, Q, b)
+            assert str(got.value) == str(exc) and got.value.leg == exc.leg and got.value.reason == exc.reason
+            failed += 1
+            continue
+        out = jit.solve(p, Q, list(b))
+        assert np.isfinite(out).all() and np.abs(out - np.array(ref)).max() < 1e-12
+        ok += 1
+    assert ok > 200 and failed > 50
+
+
 def test_closed_assembly_closes_loops_and_matches_ik(robot):
     rng = np.random.default_rng(2)
     q0 = configuration_from_pose(robot, REFERENCE_POSITION, np.eye(3), np.full(3, math.pi / 2))
