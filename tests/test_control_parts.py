@@ -220,6 +220,43 @@ def test_algorithm1_reference_is_ik_of_fk_with_walls_and_beta(robot_proto, redun
     assert np.abs(ctrl.beta - beta).max() < 5e-3 and np.linalg.norm(ctrl.p - p) < 5e-4
 
 
+@pytest.mark.parametrize("forced", [True, False])
+def test_compiled_collaborative_cycle_equals_numpy_route(robot_proto, forced):
+    """CollaborativeController's compiled small steps (counts to angles, filters, wrapped errors;
+    FK and IK kernels) against its numpy route over 400 cycles of a motion that pushes into the
+    walls: the same torques, references and modes to 1e-12 (forced guidance, or the switch)."""
+    from sixplusthree.control.controllers import CollaborativeController
+    from sixplusthree.jit import HAVE_NUMBA
+
+    if not HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    r = robot_proto
+    t = np.arange(400) * 5e-4
+    P = REFERENCE_POSITION + np.outer(np.sin(2 * math.pi * 2.0 * t), [0.08, 0.02, 0.0])
+    R = np.array([rpy_matrix(0.12 * math.sin(2 * math.pi * 3.0 * x), 0.0, 0.0) for x in t])
+    B = np.radians([100.0, 85.0, 80.0]) + np.outer(t, [1.0, 0.0, -1.0])
+    ik = solve_batch(r.geometry, P, R, B)
+    assert ik.ok.all()
+    counts = counts_from_angle(ik.actuated)
+    th = SwitchThresholds(position_error_rad=-1.0, velocity_rad_s=-1.0) if forced else SwitchThresholds()
+    for redundancy in ("singularity_avoidance", "gripper"):
+        opts = ControllerOptions(thresholds=th, walls=VirtualWalls(x=(-0.05, 0.05), roll=(-0.08, 0.08)),
+                                 redundancy=redundancy)
+        a = CollaborativeController(r, 5e-4, P[0], R[0], opts)
+        b = CollaborativeController(r, 5e-4, P[0], R[0], opts, compiled=False)
+        assert a.compiled and not b.compiled
+        a.reset(counts[0])
+        b.reset(counts[0])
+        modes, walls = set(), 0
+        for c in counts:
+            x, y = a.cycle(c).copy(), b.cycle(c).copy()
+            assert np.abs(x - y).max() <= 1e-12 * max(1.0, np.abs(y).max())
+            assert np.abs(a.theta_d - b.theta_d).max() <= 1e-12 and a.mode == b.mode
+            modes.add(a.mode)
+            walls += a.wall_active
+        assert USER_GUIDANCE in modes and walls > 20 and a.ik_failures == b.ik_failures
+
+
 def test_compiled_torque_law_equals_the_leg_model_route(robot):
     """LegTorqueLaw's compiled kernel (three legs in one call) = LegModel.evaluate's M_i u + tau_gi
     to 1e-12 relative, with and without the feed-forward (eqs. 43, 44) and with other gains; an

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import AssemblyError, ForwardKinematicsError, ParameterError, UnreachablePoseError
+from ..jit import HAVE_NUMBA, jit
 from ..kinematics.forward_fast import FastForward
 from ..kinematics.inverse_fast import FastInverse
 from ..kinematics.redundancy import SINGULARITY_AVOIDANCE_BETA
@@ -50,6 +51,42 @@ REDUNDANCY_MODES = ("singularity_avoidance", "gripper")
 def wrap(a: np.ndarray) -> np.ndarray:
     """Angles (rad) wrapped into [-pi, pi)."""
     return a - _TWO_PI * np.floor((a + math.pi) / _TWO_PI)
+
+
+@jit
+def _front(counts, scale, theta, f1_prev, f1_val, a1, g1, f2_prev, f2_val, a2, g2):
+    """theta = counts * scale, then the two DifferenceFilter updates of theta in place (the
+    numpy route's arithmetic, element by element: equal to the last bit)."""
+    for j in range(9):
+        x = counts[j] * scale
+        theta[j] = x
+        f1_val[j] = f1_val[j] * a1 + g1 * (x - f1_prev[j])
+        f1_prev[j] = x
+        f2_val[j] = f2_val[j] * a2 + g2 * (x - f2_prev[j])
+        f2_prev[j] = x
+
+
+@jit
+def _follow(out, theta):
+    """theta + wrap(out - theta): the IK angles on the turn of the measurement (a new array)."""
+    theta_d = np.empty(9)
+    for j in range(9):
+        a = out[j] - theta[j]
+        theta_d[j] = theta[j] + (a - _TWO_PI * math.floor((a + math.pi) / _TWO_PI))
+    return theta_d
+
+
+@jit
+def _guidance_errors(theta_d, theta, w, r_prev, r_val, a, g, e, de):
+    """The reference-rate filter's update of theta_d in place, e = wrap(theta_d - theta) and
+    de = rate - w (into e, de)."""
+    for j in range(9):
+        x = theta_d[j]
+        r_val[j] = r_val[j] * a + g * (x - r_prev[j])
+        r_prev[j] = x
+        b = x - theta[j]
+        e[j] = b - _TWO_PI * math.floor((b + math.pi) / _TWO_PI)
+        de[j] = r_val[j] - w[j]
 
 
 @dataclass(frozen=True)
@@ -216,12 +253,15 @@ class CollaborativeController:
     """
 
     def __init__(self, robot: Robot, dt: float, p0: np.ndarray, Q0: np.ndarray,
-                 options: ControllerOptions = ControllerOptions()):
+                 options: ControllerOptions = ControllerOptions(), compiled: bool | None = None):
         self.options = options
+        # where numba is installed the cycle's small array steps (counts to angles, the filters,
+        # the wrapped errors) are three compiled loops; ``compiled=False`` keeps the numpy route
+        self.compiled = HAVE_NUMBA if compiled is None else bool(compiled and HAVE_NUMBA)
         self.dt = float(dt)
         self.law = LegTorqueLaw(robot, options)
-        self.fk = FastForward(robot.geometry)
-        self.ik = FastInverse(robot.geometry)
+        self.fk = FastForward(robot.geometry, compiled=self.compiled)
+        self.ik = FastInverse(robot.geometry, compiled=self.compiled)
         self.walls = options.walls
         self.switch = DoubleThresholdSwitch(options.thresholds, dt)
         self.vel = DifferenceFilter(9, dt, options.velocity_cutoff_hz)
@@ -239,6 +279,9 @@ class CollaborativeController:
         self.wall_active = False
         self.ik_failures = 0
         self._zeros = np.zeros(9)
+        self._scale = 2.0 * math.pi / float(self.cpt)
+        self._e = np.zeros(9)
+        self._de = np.zeros(9)
 
     def reset(self, counts: np.ndarray) -> None:
         """Start in position control holding the motor angles of ``counts`` (the platform pose by
@@ -252,8 +295,8 @@ class CollaborativeController:
         self.switch.reset()
         self.mode = POSITION_CONTROL
 
-    def _beta_new(self, beta: np.ndarray) -> list[float]:
-        b = list(SINGULARITY_AVOIDANCE_BETA)
+    def _beta_new(self, beta: np.ndarray) -> np.ndarray:
+        b = np.array(SINGULARITY_AVOIDANCE_BETA, dtype=float)
         if self.gripper:
             lo, hi = self.beta_limits
             b[0] = min(max(float(beta[0]), lo), hi)
@@ -263,9 +306,16 @@ class CollaborativeController:
     def cycle(self, counts: np.ndarray) -> np.ndarray:
         """One control period of the collaborative mode: the motor torques (9,) N m of eq. (44) and
         Algorithm 1 (switch, walls, beta) from the encoder counts (9,)."""
-        theta = angle_from_counts(counts, self.cpt)
-        w = self.vel.update(theta)
-        ws = self.vel_switch.update(theta)
+        if self.compiled:
+            theta = np.empty(9)
+            f1, f2 = self.vel, self.vel_switch
+            _front(np.asarray(counts), self._scale, theta, f1.prev, f1.value, f1.a, (1.0 - f1.a) / f1.dt,
+                   f2.prev, f2.value, f2.a, (1.0 - f2.a) / f2.dt)
+            w, ws = f1.value, f2.value
+        else:
+            theta = angle_from_counts(counts, self.cpt)
+            w = self.vel.update(theta)
+            ws = self.vel_switch.update(theta)
         try:
             self.p, self.Q, self.beta = self.fk.solve(theta, self.p, self.Q)
             fk_ok = True
@@ -281,14 +331,23 @@ class CollaborativeController:
             try:
                 out = self.ik.solve(p_new, Q_new, self._beta_new(self.beta))
                 # the IK angles are wrapped; keep the reference on the turn of the measurement
-                self.theta_d = theta + wrap(np.array(out) - theta)
+                if self.compiled:
+                    self.theta_d = _follow(out, theta)
+                else:
+                    self.theta_d = theta + wrap(np.array(out) - theta)
             except UnreachablePoseError:
                 self.ik_failures += 1  # keep the previous output (Algorithm 1's else branch)
             if previous != USER_GUIDANCE:
                 self.ref_rate.reset(self.theta_d, w)  # no spike from the jump of the reference
-            rate = self.ref_rate.update(self.theta_d)
+            if self.compiled:
+                r = self.ref_rate
+                e, de = self._e, self._de
+                _guidance_errors(self.theta_d, theta, w, r.prev, r.value, r.a, (1.0 - r.a) / r.dt, e, de)
+            else:
+                rate = self.ref_rate.update(self.theta_d)
+                e, de = wrap(self.theta_d - theta), rate - w
             gains = self.options.wall_gains if self.wall_active else self.options.guidance_gains
-            tau = self.law.torques(theta, w, wrap(self.theta_d - theta), rate - w, gains=gains)
+            tau = self.law.torques(theta, w, e, de, gains=gains)
             tau -= self.options.damping * w
         else:
             if previous == USER_GUIDANCE:
