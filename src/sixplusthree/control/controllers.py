@@ -89,6 +89,13 @@ def _guidance_errors(theta_d, theta, w, r_prev, r_val, a, g, e, de):
         de[j] = r_val[j] - w[j]
 
 
+@jit
+def _damp(tau, damping, w):
+    """tau -= damping * w in place."""
+    for j in range(9):
+        tau[j] -= damping * w[j]
+
+
 @dataclass(frozen=True)
 class Gains:
     """omega_n (rad/s) and zeta of every motor loop; Kp = omega_n^2, Kv = 2 zeta omega_n."""
@@ -264,6 +271,7 @@ class CollaborativeController:
         self.ik = FastInverse(robot.geometry, compiled=self.compiled)
         self.walls = options.walls
         self.switch = DoubleThresholdSwitch(options.thresholds, dt)
+        self.switch.compiled = self.switch.compiled and self.compiled
         self.vel = DifferenceFilter(9, dt, options.velocity_cutoff_hz)
         self.vel_switch = DifferenceFilter(9, dt, options.switch_cutoff_hz)
         self.ref_rate = DifferenceFilter(9, dt, options.velocity_cutoff_hz)
@@ -322,7 +330,7 @@ class CollaborativeController:
         except ForwardKinematicsError:
             fk_ok = False
         previous = self.mode
-        mode = self.switch.update(self.theta_d - theta, ws)
+        mode = self.switch.update_from(self.theta_d, theta, ws)
         if mode == USER_GUIDANCE and fk_ok:
             p_new, Q_new = self.p, self.Q
             self.wall_active = False
@@ -348,7 +356,10 @@ class CollaborativeController:
                 e, de = wrap(self.theta_d - theta), rate - w
             gains = self.options.wall_gains if self.wall_active else self.options.guidance_gains
             tau = self.law.torques(theta, w, e, de, gains=gains)
-            tau -= self.options.damping * w
+            if self.compiled:
+                _damp(tau, self.options.damping, w)
+            else:
+                tau -= self.options.damping * w
         else:
             if previous == USER_GUIDANCE:
                 self.ref_rate.reset(self.theta_d)  # held reference: theta_d' = 0

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..jit import HAVE_NUMBA, jit
+
 POSITION_CONTROL = 0
 USER_GUIDANCE = 1
 MODE_NAMES = {POSITION_CONTROL: "position_control", USER_GUIDANCE: "user_guidance"}
@@ -46,6 +48,8 @@ class DoubleThresholdSwitch:
         self.quiet = 0
         self.switches = 0
         self.signals = np.zeros(9, dtype=bool)
+        self.compiled = HAVE_NUMBA
+        self._ec, self._vc = np.ascontiguousarray(self.e), np.ascontiguousarray(self.v)
 
     def reset(self) -> None:
         """Back to position control, no quiet periods counted, no switches."""
@@ -54,15 +58,34 @@ class DoubleThresholdSwitch:
     def update(self, position_error: np.ndarray, velocity: np.ndarray) -> int:
         """position_error = theta_d - theta (9,) rad (the held reference in position control, the
         last reference of Algorithm 1 in guidance), velocity (9,) rad/s. Returns the mode."""
+        if self.compiled:
+            signals = np.empty(9, dtype=np.bool_)
+            any_moving, start, any_error = _flags(position_error, velocity, self._ec, self._vc, signals)
+            self.signals = signals
+            return self._advance(any_moving, start, any_error)
         moving = np.abs(velocity) > self.v
         self.signals = moving
+        return self._advance(moving.any(), np.any(moving & (np.abs(position_error) > self.e)),
+                             np.any(np.abs(position_error) > self.e))
+
+    def update_from(self, reference: np.ndarray, theta: np.ndarray, velocity: np.ndarray) -> int:
+        """:meth:`update` with position_error = reference - theta (9,) rad, the difference taken
+        inside the compiled test where numba is installed."""
+        if self.compiled:
+            signals = np.empty(9, dtype=np.bool_)
+            any_moving, start, any_error = _flags_from(reference, theta, velocity, self._ec, self._vc, signals)
+            self.signals = signals
+            return self._advance(any_moving, start, any_error)
+        return self.update(reference - theta, velocity)
+
+    def _advance(self, any_moving: bool, start: bool, any_error: bool) -> int:
         if self.mode == POSITION_CONTROL:
-            if np.any(moving & (np.abs(position_error) > self.e)):
+            if start:
                 self.mode, self.quiet = USER_GUIDANCE, 0
                 self.switches += 1
         else:
             # in guidance an error above e_j means the user still pushes (e.g. against a wall)
-            if moving.any() or np.any(np.abs(position_error) > self.e):
+            if any_moving or any_error:
                 self.quiet = 0
             else:
                 self.quiet += 1
@@ -70,3 +93,32 @@ class DoubleThresholdSwitch:
                     self.mode = POSITION_CONTROL
                     self.switches += 1
         return self.mode
+
+
+@jit
+def _flags_from(reference, theta, velocity, e, v, signals):
+    """(any |w_j| > v_j, any j with both |w_j| > v_j and |e_j| > e_j, any |e_j| > e_j) of the
+    error e = reference - theta; signals (9,) bool gets |w_j| > v_j."""
+    any_moving = start = any_error = False
+    for j in range(9):
+        moving = abs(velocity[j]) > v[j]
+        big = abs(reference[j] - theta[j]) > e[j]
+        signals[j] = moving
+        any_moving = any_moving or moving
+        any_error = any_error or big
+        start = start or (moving and big)
+    return any_moving, start, any_error
+
+
+@jit
+def _flags(position_error, velocity, e, v, signals):
+    """:func:`_flags_from` of a given error (9,)."""
+    any_moving = start = any_error = False
+    for j in range(9):
+        moving = abs(velocity[j]) > v[j]
+        big = abs(position_error[j]) > e[j]
+        signals[j] = moving
+        any_moving = any_moving or moving
+        any_error = any_error or big
+        start = start or (moving and big)
+    return any_moving, start, any_error
