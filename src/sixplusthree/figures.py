@@ -48,3 +48,27 @@ def tilt_polar_axes(ax, r_max_deg: float, labelsize: float | None = None) -> Non
     ax.set_thetagrids(np.arange(0.0, 360.0, 45.0))
     if labelsize is not None:
         ax.tick_params(labelsize=labelsize)
+
+
+
+def envelope(t, y, buckets: int = 1500):
+    """(t, y) thinned for a line plot: the samples split into ``buckets`` runs of equal length
+    (the remainder a last run) and each run kept as its minimum and maximum in time order, with
+    the first and last samples, so a line of 18,000 samples is drawn with about 3,000 points and
+    every peak of it stays. 1500 buckets are about two per pixel column of a 7 in figure at
+    110 dpi: the eye cannot tell the two drawings apart. Shorter signals are returned as they are."""
+    import numpy as np
+
+    t, y = np.asarray(t), np.asarray(y)
+    n = len(t)
+    m = n // buckets if buckets > 0 else 0
+    if m < 3:
+        return t, y
+    runs = y[: buckets * m].reshape(buckets, m)
+    start = np.arange(buckets) * m
+    idx = [start + np.argmin(runs, axis=1), start + np.argmax(runs, axis=1), [0, n - 1]]
+    if n > buckets * m:
+        tail = y[buckets * m:]
+        idx.append([buckets * m + int(np.argmin(tail)), buckets * m + int(np.argmax(tail))])
+    keep = np.unique(np.concatenate(idx))
+    return t[keep], y[keep]

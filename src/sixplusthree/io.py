@@ -661,15 +661,23 @@ def csv_table(columns: dict[str, np.ndarray], fmt: str = ".10g") -> bytes:
     n = {len(c) for c in cols}
     if len(n) > 1:
         raise ValueError(f"internal error: CSV columns of different lengths {sorted(n)}")
-    out = []
+    cells = []
     for c, name in zip(cols, names):
         if c.dtype.kind == "f":
             if not np.all(np.isfinite(c)):
                 raise ValueError(f"internal error: non-finite value in CSV column {name!r}")
-            out.append([format(float(x), fmt) for x in c])
+            cells.append("%" + fmt)  # printf-style: the same text as format(float(x), fmt)
         else:
-            out.append([str(x) for x in c])
-    return csv_bytes(names, list(zip(*out)) if out else [])
+            cells.append("%s")
+    if not cols:
+        return csv_bytes(names, [])
+    # one %-format per row on Python scalars (tolist): the text of format(float(x), fmt) for
+    # floats and str(x) for the other cells, about 3x faster than a call per cell
+    row = ",".join(cells)
+    values = [c.astype(np.float64).tolist() if c.dtype.kind == "f" else [str(x) for x in c] for c in cols]
+    lines = [",".join(names)]
+    lines += [row % r for r in zip(*values)]
+    return ("\n".join(lines) + "\n").encode()
 
 
 def png_bytes(fig) -> bytes:

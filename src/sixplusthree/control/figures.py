@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ..figures import pyplot
+from ..figures import envelope, pyplot
 from .switch import USER_GUIDANCE
 
 plt = pyplot()
@@ -47,12 +47,12 @@ def scenario_figures(res) -> dict:
         fig, ax = _fig(f"{res.name} ({who}): end-effector displacement (Fig. 15)")
     _shade_guidance(ax, res)
     for k, (ax_name, c) in enumerate(zip("xyz", ("C0", "C1", "C2"))):
-        ax.plot(t, (res.position[:, k] - p0[k]) * 1e3, c, lw=1.6, label=f"robot {ax_name}")
+        ax.plot(*envelope(t, (res.position[:, k] - p0[k]) * 1e3), c, lw=1.6, label=f"robot {ax_name}")
     if res.target is not None:
         for k, (ax_name, c) in enumerate(zip("xyz", ("C0", "C1", "C2"))):
-            ax.plot(t, (res.target[:, k] - p0[k]) * 1e3, "k", lw=0.8, ls="--", zorder=3,
+            ax.plot(*envelope(t, (res.target[:, k] - p0[k]) * 1e3), "k", lw=0.8, ls="--", zorder=3,
                     label=f"{target} (all axes)" if k == 0 else None)
-            ax_d.plot(t, (res.position[:, k] - res.target[:, k]) * 1e3, c, lw=1.0, label=ax_name)
+            ax_d.plot(*envelope(t, (res.position[:, k] - res.target[:, k]) * 1e3), c, lw=1.0, label=ax_name)
         ax_d.set_ylabel(f"robot - {target}\n(mm)", fontsize=8)
         ax_d.set_xlabel("t (s)")
         ax_d.legend(fontsize=7, ncol=3)
@@ -65,7 +65,7 @@ def scenario_figures(res) -> dict:
     fig, ax = _fig(f"{res.name}: redundant angles beta_i (Fig. 16)")
     _shade_guidance(ax, res)
     for k in range(3):
-        ax.plot(t, np.degrees(res.beta[:, k]), lw=1.0, label=f"beta_{k + 1}")
+        ax.plot(*envelope(t, np.degrees(res.beta[:, k])), lw=1.0, label=f"beta_{k + 1}")
     ax.axhline(90.0, color="k", lw=0.5, ls=":")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("beta (deg)")
@@ -76,7 +76,7 @@ def scenario_figures(res) -> dict:
         fig, ax = _fig(f"{res.name}: force applied by the user (Fig. 17)")
         _shade_guidance(ax, res)
         for k, ax_name in enumerate("xyz"):
-            ax.plot(t, res.wrench[:, k], lw=1.0, label=f"f_{ax_name}")
+            ax.plot(*envelope(t, res.wrench[:, k]), lw=1.0, label=f"f_{ax_name}")
         ax.set_xlabel("t (s)")
         ax.set_ylabel("force (N)")
         ax.legend(fontsize=8, title="grey: user guidance mode", title_fontsize=7)
@@ -89,10 +89,10 @@ def scenario_figures(res) -> dict:
         e = np.linalg.norm(res.position - ref.position[: len(t)], axis=1)
         ang = relative_rotation_angle(ref.rotation[: len(t)], res.rotation)
         fig, ax = _fig(f"{res.name}: tracking error (position control, eq. 43)")
-        ax.plot(t, e * 1e3, "C0", lw=1.0)
+        ax.plot(*envelope(t, e * 1e3), "C0", lw=1.0)
         ax.set_ylabel("position error (mm)", color="C0")
         ax2 = ax.twinx()
-        ax2.plot(t, np.degrees(ang), "C1", lw=1.0)
+        ax2.plot(*envelope(t, np.degrees(ang)), "C1", lw=1.0)
         ax2.set_ylabel("orientation error (deg)", color="C1")
         ax.set_xlabel("t (s)")
         figs["tracking_error.png"] = fig
@@ -105,9 +105,9 @@ def scenario_figures(res) -> dict:
     for leg, ax in enumerate(axes):
         for m in range(3):
             j = 3 * leg + m
-            ax.plot(t, res.tau[:, j], f"C{m}", lw=0.5, alpha=0.2)
+            ax.plot(*envelope(t, res.tau[:, j]), f"C{m}", lw=0.5, alpha=0.2)
             mean = np.convolve(res.tau[:, j], kernel, mode="same") if len(t) >= n else res.tau[:, j]
-            ax.plot(t, mean, f"C{m}", lw=1.2, label=f"tau_{leg + 1}{m + 1}")
+            ax.plot(*envelope(t, mean), f"C{m}", lw=1.2, label=f"tau_{leg + 1}{m + 1}")
         ax.set_ylabel(f"leg {leg + 1} (N m)", fontsize=8)
         ax.grid(True, lw=0.3)
         ax.legend(fontsize=7, ncol=3, loc="upper right")
