@@ -1,0 +1,95 @@
+"""End-to-end benchmark of ``sixplusthree simulate SCENARIO --no-animation`` (not a test).
+
+Run: .venv/bin/python analysis/bench_simulate.py [--scenario interaction] [--repeat 3] [--baseline REV] [--json PATH]
+
+Each round runs the command in a fresh interpreter with this tree's library and, with
+``--baseline REV``, with the library of git revision REV (unpacked as
+``bench_workspace.baseline_source`` does), one after the other; it reports the medians of the
+wall time and of the CPU time (user + system of the child: what the command costs without the
+wait for a core on a busy machine), their ratios, the simulated time (the real-time factor is
+simulated / wall) and the load average. It also says whether the two runs wrote the same
+``timeseries.csv`` bytes apart from the ``controller_cycle_us`` column (the measured cycle times,
+which differ between any two runs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def _run(out: str, scenario: str, env: dict) -> tuple[float, float]:
+    """(wall s, CPU s of the child) of one command."""
+    cmd = [sys.executable, "-m", "sixplusthree.cli", "simulate", scenario, "--no-animation", "--out", out]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def _csv_without_timing(path: str) -> list[str]:
+    with open(path) as f:
+        rows = [line.rstrip("\n").split(",") for line in f]
+    drop = rows[0].index("controller_cycle_us") if "controller_cycle_us" in rows[0] else None
+    return [",".join(c for k, c in enumerate(r) if k != drop) for r in rows]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--scenario", default="interaction")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--baseline", default=None, help="git revision to time against (same rounds)")
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from bench_workspace import baseline_source
+
+    load0 = os.getloadavg()
+    with tempfile.TemporaryDirectory() as tmp:
+        envs = {"this": dict(os.environ)}
+        if args.baseline:
+            base = os.path.join(tmp, "base")
+            os.mkdir(base)
+            envs["baseline"] = dict(os.environ, PYTHONPATH=baseline_source(args.baseline, base))
+        times = {k: [] for k in envs}
+        for name, env in envs.items():  # warm-up: bytecode and the numba and description caches
+            _run(os.path.join(tmp, f"warm_{name}"), args.scenario, env)
+        for r in range(args.repeat):
+            for name, env in envs.items():
+                times[name].append(_run(os.path.join(tmp, f"{name}_{r}"), args.scenario, env))
+        same = None
+        if args.baseline:
+            same = (_csv_without_timing(os.path.join(tmp, "this_0", "timeseries.csv"))
+                    == _csv_without_timing(os.path.join(tmp, "baseline_0", "timeseries.csv")))
+        with open(os.path.join(tmp, "this_0", "summary.json")) as f:
+            simulated = float(json.load(f)["duration_s"])
+    res = {"scenario": args.scenario, "simulated_s": simulated, "loadavg_start": load0, "loadavg_end": os.getloadavg()}
+    for name, ts in times.items():
+        res[name] = {"wall_s": statistics.median(t[0] for t in ts), "cpu_s": statistics.median(t[1] for t in ts),
+                     "runs": [list(t) for t in ts]}
+        print(f"{name:9s} wall {res[name]['wall_s']:6.2f} s  CPU {res[name]['cpu_s']:6.2f} s  "
+              f"(real-time factor {simulated / res[name]['wall_s']:.2f} wall, {simulated / res[name]['cpu_s']:.2f} CPU)")
+    if args.baseline:
+        b, n = res["baseline"], res["this"]
+        res["baseline_revision"] = args.baseline
+        res["csv_identical_but_cycle_times"] = same
+        print(f"baseline {args.baseline} / this: wall {b['wall_s'] / n['wall_s']:.2f}, CPU {b['cpu_s'] / n['cpu_s']:.2f}; "
+              f"timeseries.csv identical apart from the cycle times: {same}")
+    print(f"simulated {simulated:g} s; load average {load0[0]:.2f} -> {res['loadavg_end'][0]:.2f}")
+    print(json.dumps(res))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(res, f)
+
+
+if __name__ == "__main__":
+    main()
