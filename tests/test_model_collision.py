@@ -87,3 +87,59 @@ def test_masked_collision_distances_equal_the_dense_route(robot_proto, model_nam
     np.testing.assert_array_equal(masked.close[clear_of_band], dense.close[clear_of_band])
     assert np.all(np.isinf(masked.lower[~mask])) and not masked.close[~mask].any() and not masked.exact[~mask].any()
     assert dense.close[mask].any() and masked.n_coal_calls == int(dense.exact[mask].sum()) > 0
+
+
+@pytest.mark.parametrize("model_name", ["paper", "full"])
+def test_compiled_kernels_equal_the_numpy_route(robot_proto, model_name):
+    """The compiled kernels (model/capsules.py) against the numpy route on 2,000 random
+    configurations: the cylinders' axis segments to 1e-12 m, every pair's bounds to 1e-12 m
+    where both routes use the capsules (the numpy sphere bound is float32: within SPHERE_TOL
+    there), the same Coal calls, and the same verdicts, dense and masked."""
+    from sixplusthree.model import capsules
+    from sixplusthree.model.collision import SPHERE_TOL
+
+    if not capsules.HAVE_NUMBA:
+        pytest.skip("numba not installed: the numpy route is the only one")
+    ch = FeasibilityChecker(robot_proto, collision_model=model_name)
+    cc = ch.collisions
+    q = _random_tree_configurations(robot_proto, 2_000, 11, spread=0.4)
+    start, d, axis, cen = cc.segments(q)
+    R, t = cc.placements(q)
+    np.testing.assert_allclose(np.moveaxis(cen, 0, -1), np.swapaxes(t, 0, 1), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.moveaxis(axis, 0, -1), np.swapaxes(R[..., 2], 0, 1), rtol=0, atol=1e-12)
+    for exact in ("margin", "all"):
+        cc.compiled = True
+        fast = cc.distances(q, exact=exact)
+        cc.compiled = False
+        ref = cc.distances(q, exact=exact)
+        cc.compiled = True
+        np.testing.assert_array_equal(fast.exact, ref.exact)
+        np.testing.assert_array_equal(fast.close, ref.close)
+        assert fast.n_coal_calls == ref.n_coal_calls
+        capsule = np.isfinite(ref.upper) | ref.exact
+        np.testing.assert_allclose(fast.lower[capsule], ref.lower[capsule], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.upper[capsule], ref.upper[capsule], rtol=0, atol=1e-12)
+        assert np.all(np.abs(fast.lower - ref.lower)[~capsule] <= SPHERE_TOL)
+    mask = np.random.default_rng(12).random(fast.lower.shape) < 0.3
+    fm = cc.distances(q, pairs=mask, tight=0.1)
+    cc.compiled = False
+    rm = cc.distances(q, pairs=mask, tight=0.1)
+    cc.compiled = True
+    np.testing.assert_array_equal(fm.close, rm.close)
+    np.testing.assert_array_equal(fm.exact, rm.exact)
+    np.testing.assert_allclose(fm.start, rm.start, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fm.direction, rm.direction, rtol=0, atol=1e-12)
+    assert fast.close.any() and fast.n_coal_calls > 0
+
+
+def test_nearest_pair_is_the_argmin_of_all_pairs_coal(robot_proto):
+    """``nearest_pair`` (Coal only for the pairs whose capsule bound comes within two GJK bands
+    of the nearest) gives the pair and Coal distance of all-pairs Coal's minimum, on 300
+    configurations near the reference and 100 random ones."""
+    ch = FeasibilityChecker(robot_proto, collision_model="full")
+    q = np.vstack([_random_tree_configurations(robot_proto, 300, 13, spread=0.08),
+                   _random_tree_configurations(robot_proto, 100, 14)])
+    for k in range(len(q)):
+        ref = ch.collisions.distances(q[k : k + 1], exact="all").lower[0]
+        i = int(np.argmin(ref))
+        assert ch.collisions.nearest_pair(q[k]) == (i, ref[i])

@@ -118,3 +118,61 @@ draws) agree on 150 random poses."""
         assert mine == ov
         checked += 1
     assert checked >= 100
+
+
+@pytest.mark.parametrize("model_name", ["paper", "full"])
+def test_one_configuration_route_equals_the_batch(robot_proto, model_name):
+    """``check_configuration`` (compiled kernels, Python floats) gives, configuration by
+    configuration, the batch route's verdict, failed and tightest limit, margins, pairs and
+    leg state on 600 configurations (near the reference and random, a third feasible), and the
+    batch's compiled leg kernel equals the numpy leg state (to 1e-12)."""
+    from sixplusthree.model import capsules
+
+    ch = FeasibilityChecker(robot_proto, collision_model=model_name)
+    rng = np.random.default_rng(21)
+    q0 = reference_configuration(robot_proto)
+    legs = np.array([robot_proto.joint_q_index(f"leg{i}_{j}") for i in (1, 2, 3)
+                     for j in ("theta1", "theta2", "elbow", "theta3", "knee")])
+    q = np.tile(q0, (600, 1))
+    spread = np.where(np.arange(600) < 300, 0.1, 0.6)[:, None]
+    q[:, legs] += rng.normal(0.0, 1.0, (600, legs.size)) * spread
+    q[:, robot_proto.redundant_q] += rng.normal(0.0, 0.3, (600, 3))
+    batch = ch.check_configurations(q)
+    assert 0.2 < batch.ok.mean() < 0.8 and set(batch.failed) >= {"", "collision", "spherical_range"}
+    for k in range(len(q)):
+        one = ch.check_configuration(q[k])
+        assert (one.ok[0], one.failed[0], one.tightest[0], one.margin[0], one.pairs[0]) == (
+            batch.ok[k], batch.failed[k], batch.tightest[k], batch.margin[k], batch.pairs[k])
+        assert all(one.margins[n][0] == batch.margins[n][k] for n in batch.margins)
+    if capsules.HAVE_NUMBA:
+        p, beta, fast = ch.configuration_legs(q)
+        ch.compiled = False
+        p0, beta0, ref = ch.configuration_legs(q)
+        ch.compiled = True
+        np.testing.assert_allclose(p, p0, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(beta, beta0, rtol=0, atol=1e-12)
+        for f in ("axis_distance", "rho", "s2_s7", "spherical", "normal", "link2", "link3"):
+            np.testing.assert_allclose(getattr(fast, f), getattr(ref, f), rtol=0, atol=1e-12)
+
+
+def test_limits_report_collision_block_is_all_pairs_coal(robot_proto):
+    """The ``collision`` entry of ``limits_report`` (nearest pair and its distance, colliding
+    pairs and their distances) is what all-pairs Coal gives, at a clear and a colliding
+    configuration."""
+    ch = FeasibilityChecker(robot_proto)
+    q0 = reference_configuration(robot_proto)
+    qs = np.tile(q0, (126, 1))
+    qs[:, robot_proto.joint_q_index("leg1_theta1")] += np.linspace(0.0, 2.5, 126)
+    q1 = qs[int(np.argmax(ch.check_configurations(qs).failed == "collision"))]
+    seen_hit = False
+    for q in (q0, q1):
+        rep = ch.limits_report(q)
+        ref = ch.collisions.distances(q[None], exact="all")
+        k = int(np.argmin(ref.lower[0]))
+        assert rep["collision"]["value"] == ref.lower[0, k]
+        assert rep["collision"]["nearest_pair"] == list(ch.collisions.cyl.pair_bodies(k))
+        hits = [{"links": list(ch.collisions.cyl.pair_bodies(int(j))), "distance_m": float(ref.lower[0, j])}
+                for j in np.nonzero(ref.close[0])[0]]
+        assert rep["collisions"] == hits
+        seen_hit |= bool(hits)
+    assert seen_hit

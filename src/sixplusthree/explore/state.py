@@ -301,11 +301,10 @@ class Explorer:
         if ik.ok[0]:
             q = tree_configurations(self.robot, ik)[0]
             if not ch.ignore_collisions:
-                d = ch.collisions.distances(q[None], exact="all")
-                k = int(np.argmin(d.lower[0]))
-                dmin = float(d.lower[0, k])
+                # the verdict of all-pairs Coal and its nearest pair, Coal asked only near the margin
+                k, dmin = ch.collisions.nearest_pair(q)
                 pair = " - ".join(ch.collisions.cyl.pair_bodies(k))
-                hit = bool(d.close[0].any())
+                hit = bool(ch.collisions.distances(q[None]).close[0].any())
                 margins.append(Margin("collision", dmin, dmin - lim.safety_distance, "m", not hit, 0, pair))
         if not ik.ok[0]:
             leg, why = ik.failures(0)[0]

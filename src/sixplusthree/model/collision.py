@@ -34,6 +34,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from . import capsules
 from .tree_kinematics import TreeKinematics
 
 #: configurations per block of the pair bounds (their temporaries then stay in the CPU caches:
@@ -184,6 +185,29 @@ class PairDistances:
         return PairDistances(self.lower[idx], self.upper[idx], self.exact[idx], self.close[idx], 0, *seg)
 
 
+def _kernel_tables(kin: TreeKinematics, cyl: CylinderSet) -> tuple:
+    """The arrays :func:`.capsules.tree_segments` reads: the joints of ``kin`` (parent, kind 0
+    free flyer / 1 revolute, q index, axis, angle scale, placement) and the cylinders."""
+    nj = kin.model.njoints
+    parent = np.zeros(nj, dtype=np.int64)
+    kind = np.ones(nj, dtype=np.int64)
+    iq = np.zeros(nj, dtype=np.int64)
+    axis = np.zeros((nj, 3))
+    scale = np.zeros(nj)
+    Rp = np.tile(np.eye(3), (nj, 1, 1))
+    tp = np.zeros((nj, 3))
+    for jt in kin.joints:
+        parent[jt.index], iq[jt.index], scale[jt.index] = jt.parent, jt.iq, jt.scale
+        kind[jt.index] = 0 if jt.kind == "free" else 1
+        axis[jt.index] = jt.axis
+        Rp[jt.index] = jt.placement.rotation
+        tp[jt.index] = jt.placement.translation
+    if np.any(parent[1:] >= np.arange(1, nj)):
+        raise NotImplementedError("joints must come after their parents")
+    return (parent, kind, iq, axis, scale, Rp, tp, cyl.joint.astype(np.int64), np.ascontiguousarray(cyl.R_local),
+            np.ascontiguousarray(cyl.t_local), np.ascontiguousarray(cyl.half_length))
+
+
 class CollisionChecker:
     """Distances of every registered pair of cylinders for N tree configurations at once."""
 
@@ -198,6 +222,9 @@ class CollisionChecker:
         self._sphere = np.hypot(self.cyl.half_length, self.cyl.radius)  # radius of the ball around each cylinder
         self._inner_radius = np.minimum(self.cyl.radius, self.cyl.half_length)
         self._inner_half = self.cyl.half_length - self._inner_radius
+        #: the compiled kernels of :mod:`.capsules` (same bounds, tested equal); False: the numpy route
+        self.compiled = capsules.HAVE_NUMBA
+        self._tables = _kernel_tables(self.kin, self.cyl)
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World rotations (N, G, 3, 3) and centres (N, G, 3) of the cylinders."""
@@ -212,6 +239,16 @@ class CollisionChecker:
         t = np.swapaxes(tg + np.einsum("gnij,gj->gni", Rg, c.t_local), 0, 1)
         return R, t
 
+    def segments(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """World axis segments of every cylinder at tree configurations q (N, nq): start, direction
+        (start + t direction, t in [0, 1]), unit axis and centre, each (3, G, N) (compiled
+        :func:`.capsules.tree_segments`)."""
+        q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
+        G, n = self.cyl.radius.size, q.shape[0]
+        out = [np.empty((3, G, n)) for _ in range(4)]
+        capsules.tree_segments(q, *self._tables, *out)
+        return out[0], out[1], out[2], out[3]
+
     def distances(self, q: np.ndarray, exact: str = "margin", pairs: np.ndarray | None = None, tight: float = 0.0) -> PairDistances:
         """Bounds and verdicts at tree configurations q (N, nq).
 
@@ -223,6 +260,42 @@ class CollisionChecker:
         below the safety distance + ``tight`` get the capsule lower bound even when the sphere
         bound already clears them (a tighter bound for the march's proofs; same verdicts).
         """
+        if self.compiled:
+            return self._compiled_distances(q, exact, pairs, tight)
+        return self._numpy_distances(q, exact, pairs, tight)
+
+    def _compiled_distances(self, q, exact: str, pairs, tight: float) -> PairDistances:
+        """:meth:`distances` with the compiled kernels: every bound of every entry in one pass."""
+        c = self.cyl
+        q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
+        n = q.shape[0]
+        start, d, axis, cen = self.segments(q)
+        geo = (c.radius, self._sphere, self._inner_radius, self._inner_half, SPHERE_TOL, self._reach(exact, tight),
+               self.safety + GJK_BAND)
+        if pairs is not None:
+            pairs = np.asarray(pairs, dtype=bool)
+            if pairs.shape != (n, c.n_pairs):
+                raise ValueError(f"pair mask of shape {pairs.shape}, expected {(n, c.n_pairs)}")
+            en, ep = np.nonzero(pairs)
+            lo = np.empty(en.size)
+            up = np.empty(en.size)
+            capsules.pair_bounds_entries(start, d, axis, cen, en, ep, c.first, c.second, *geo, lo, up)
+            return self._finish_entries(q, n, en, ep, lo, up, exact, start, d)
+        lower = np.empty((c.n_pairs, n))  # (P, N) storage, returned as (N, P) views
+        upper = np.empty((c.n_pairs, n))
+        ask = np.empty((c.n_pairs, n), dtype=bool)
+        close = np.empty((c.n_pairs, n), dtype=bool)
+        asked = capsules.pair_bounds_dense(start, d, axis, cen, c.first, c.second, *geo, lower, upper, ask, close, self.safety,
+                                           GJK_BAND, exact != "margin")
+        lower, upper, ask, close = lower.T, upper.T, ask.T, close.T
+        if asked:
+            rows, ks = np.nonzero(ask)
+            lower[rows, ks] = upper[rows, ks] = dc = self._coal_distances(q, rows, ks)
+            close[rows, ks] = dc < self.safety
+        return PairDistances(lower, upper, ask, close, int(asked))
+
+    def _numpy_distances(self, q, exact: str, pairs, tight: float) -> PairDistances:
+        """:meth:`distances` on the numpy route (the reference of the compiled one)."""
         c = self.cyl
         q = np.atleast_2d(np.asarray(q, dtype=float))
         Rj, tj = self.kin.components(q)  # (nj, 3, 3, N), (nj, 3, N)
@@ -360,6 +433,13 @@ class CollisionChecker:
         cand = np.nonzero(lo < self._reach(exact, tight))[0]
         if cand.size:
             lo[cand], up[cand] = self._capsule_bounds(start, d, axis, fa[cand], fb[cand], a[cand], b[cand])
+        G = c.radius.size
+        return self._finish_entries(q, n, en, ep, lo, up, exact, start.reshape(3, G, n), d.reshape(3, G, n))
+
+    def _finish_entries(self, q, n: int, en, ep, lo, up, exact: str, start, d) -> PairDistances:
+        """Coal where the bounds of the entries (configuration en, pair ep) straddle the margin,
+        the verdicts, and the (N, P) arrays (inf where not evaluated) with the axis segments."""
+        P = self.cyl.n_pairs
         ask = self._ask(lo, up, exact)
         ex = np.zeros(lo.shape, dtype=bool)
         calls = 0
@@ -376,8 +456,7 @@ class CollisionChecker:
         upper[en, ep] = up
         exact_mask[en, ep] = ex
         close_mask[en, ep] = close
-        G = c.radius.size
-        return PairDistances(lower, upper, exact_mask, close_mask, calls, start.reshape(3, G, n), d.reshape(3, G, n))
+        return PairDistances(lower, upper, exact_mask, close_mask, calls, start, d)
 
     def _coal_distances(self, q: np.ndarray, rows: np.ndarray, ks: np.ndarray) -> np.ndarray:
         """Coal's distances of pairs ``ks`` at configurations ``rows`` of q (entries sorted by
@@ -391,6 +470,35 @@ class CollisionChecker:
                 last = row
             out[e] = pin.computeDistance(self.gmodel, self._gdata, k).min_distance
         return out
+
+    def coal_distances(self, q: np.ndarray, ks) -> np.ndarray:
+        """Coal's distances (m) of the pairs ``ks`` at one tree configuration q (nq,): the values
+        of all-pairs ``pin.computeDistances`` for those pairs (same requests, no cached guess)."""
+        ks = np.asarray(ks, dtype=np.int64).reshape(-1)
+        q1 = np.atleast_2d(np.asarray(q, dtype=float))
+        return self._coal_distances(q1, np.zeros(ks.size, dtype=np.int64), ks)
+
+    def nearest_pair(self, q: np.ndarray) -> tuple[int, float]:
+        """(pair index, Coal's distance m) of the nearest pair at one tree configuration q (nq,):
+        the argmin of all-pairs Coal (``distances(q, exact="all")``), with Coal asked only for
+        the pairs whose capsule lower bound is within two GJK bands of the smallest Coal distance
+        found (the others cannot be nearer: Coal's cylinder distance is within GJK_BAND of the
+        true one, which the capsule bound does not exceed)."""
+        c = self.cyl
+        q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float))[:1])
+        start, d, axis, cen = self.segments(q1)
+        P = c.n_pairs
+        lo = np.empty(P)
+        up = np.empty(P)
+        capsules.pair_bounds_entries(start, d, axis, cen, np.zeros(P, dtype=np.int64), np.arange(P, dtype=np.int64), c.first,
+                                     c.second, c.radius, self._sphere, self._inner_radius, self._inner_half, SPHERE_TOL, np.inf,
+                                     -np.inf, lo, up)
+        k0 = int(np.argmin(lo))
+        d0 = float(self.coal_distances(q1, [k0])[0])
+        cand = np.nonzero((lo < d0 + 2 * GJK_BAND) | (np.arange(P) == k0))[0]
+        vals = self.coal_distances(q1, cand)
+        i = int(np.argmin(vals))
+        return int(cand[i]), float(vals[i])
 
     def pair_names(self, close_row: np.ndarray) -> list[tuple[str, str]]:
         """Link names of the pairs flagged in one row of ``PairDistances.close``."""

@@ -23,6 +23,7 @@ also a distance limit on rho, which is 1-Lipschitz in S_i: the workspace marches
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -32,9 +33,10 @@ from ..errors import ParameterError
 from ..geometry import cross, dot
 from ..kinematics.inverse import solve_batch
 from ..kinematics.leg import DEFAULT_BRANCH, OK
+from . import capsules
 from .collision import CollisionChecker, PairDistances
 from .collision_models import full_collision_model
-from .configuration import joints_from_configuration, tree_configurations
+from .configuration import JOINT_NAMES, joints_from_configuration, tree_configurations
 from .tree_kinematics import TreeKinematics
 
 if TYPE_CHECKING:
@@ -43,6 +45,8 @@ if TYPE_CHECKING:
 LIMITS = ("ik", "platform_z", "type_I", "s2_s7_angle", "spherical_range", "beta_range", "collision")
 UNITS = {"ik": "", "platform_z": "m", "type_I": "m", "s2_s7_angle": "rad", "spherical_range": "rad", "beta_range": "rad", "collision": "m"}
 COLLISION_MODELS = ("paper", "full")
+#: the size of one unit of margin per limit, for the ``tightest`` limit (m for lengths, rad for angles)
+_SCALE = {"ik": 1.0, "platform_z": 0.1, "type_I": 0.1, "s2_s7_angle": 1.0, "spherical_range": 1.0, "beta_range": 1.0, "collision": 0.1}
 
 
 def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -132,6 +136,19 @@ class FeasibilityChecker:
             float(np.sqrt(g.l2**2 + g.l3**2 - 2 * g.l2 * g.l3 * np.cos(hi))),
         )
         self.parallelogram = bool(np.isclose(g.l5, g.l2) and np.isclose(g.l6, g.l7))
+        #: the compiled leg kernel (:func:`.capsules.leg_quantities`) for tree configurations;
+        #: False: joints_from_configuration + :meth:`leg_state` (numpy, the reference)
+        self.compiled = capsules.HAVE_NUMBA
+        model = robot.model
+        per_leg = lambda v: np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (3,)))  # noqa: E731
+        self._leg_tables = (
+            int(model.joints[robot.root_joint].idx_q),
+            np.array([[robot.joint_q_index(f"leg{i + 1}_{JOINT_NAMES[a]}") for a in ("theta1", "theta2", "q_elbow", "theta3", "q_knee")]
+                      for i in range(3)], dtype=np.int64),
+            np.asarray(robot.redundant_q, dtype=np.int64),
+            *(np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (3, 3))) for v in (g.F, g.e1, g.e2_0, g.u_0, g.d)),
+            per_leg(g.phi), per_leg(g.l2), per_leg(g.l3), per_leg(g.l7), per_leg(g.l4),
+        )
 
     # -------------------------------------------------------------------- leg limits
     def leg_state(self, p, Q, beta, joints: dict[str, np.ndarray], ik_ok: np.ndarray) -> LegState:
@@ -186,17 +203,78 @@ class FeasibilityChecker:
             q = tree_configurations(self.robot, ik)
         return self._finish(ik.position, ik.beta, legs, q, all_limits, collisions, pairs, tight)
 
+    def configuration_legs(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, LegState]:
+        """(p (N, 3) m, beta (N, 3) rad, :class:`LegState`) of tree configurations q (N, nq): the
+        compiled :func:`.capsules.leg_quantities` (``compiled``), else the leg joints of q through
+        :meth:`leg_state` (the same formulas in numpy; tested equal to 1e-12)."""
+        q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
+        n = q.shape[0]
+        if not self.compiled:
+            p, Q, joints = joints_from_configuration(self.robot, q)
+            beta = q[:, self.robot.redundant_q]
+            return p, beta, self.leg_state(p, Q, beta, joints, np.ones((n, 3), dtype=bool))
+        a, rho, s27, sph = (np.empty((n, 3)) for _ in range(4))
+        normal, link2, link3 = (np.empty((n, 3, 3)) for _ in range(3))
+        p, beta = np.empty((n, 3)), np.empty((n, 3))
+        capsules.leg_quantities(q, *self._leg_tables, a, rho, s27, sph, normal, link2, link3, p, beta)
+        return p, beta, LegState(a, rho, s27, sph, np.ones((n, 3), dtype=bool), normal, link2, link3)
+
     def check_configurations(self, q: np.ndarray, collisions: bool | None = None) -> FeasibilityResult:
         """Feasibility of tree configurations q (N, nq) or (nq,) (e.g. from the FK), every limit evaluated."""
-        q = np.atleast_2d(np.asarray(q, dtype=float))
-        p, Q, joints = joints_from_configuration(self.robot, q)
-        beta = q[:, self.robot.redundant_q]
-        legs = self.leg_state(p, Q, beta, joints, np.ones((q.shape[0], 3), dtype=bool))
+        q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
+        p, beta, legs = self.configuration_legs(q)
+        if q.shape[0] == 1:
+            return self._finish_one(p, beta, legs, q, collisions)
         return self._finish(p, beta, legs, q, True, collisions)
 
     def check_configuration(self, q: np.ndarray) -> FeasibilityResult:
-        """:meth:`check_configurations` of one configuration (N = 1)."""
+        """:meth:`check_configurations` of one configuration (N = 1): the compiled kernels and
+        :meth:`_finish_one` on Python floats, no batch machinery (the same verdicts and margins)."""
         return self.check_configurations(np.asarray(q, dtype=float)[None, :])
+
+    def _finish_one(self, p, beta, legs: LegState, q, collisions: bool | None) -> FeasibilityResult:
+        """:meth:`_finish` of one configuration with every limit evaluated, on Python floats (the
+        same operations in the same order, so the same margins, verdict and tightest limit)."""
+        lim = self.limits
+        inf = float("inf")
+        m: dict[str, float] = {"ik": inf, "platform_z": float(p[0, 2]) - lim.platform_min_z}
+        lo, hi = lim.s2_s7_angle
+        a, s27, sph = legs.axis_distance[0].tolist(), legs.s2_s7[0].tolist(), legs.spherical[0].tolist()
+        m["type_I"] = min(v - lim.min_S_to_axis1 for v in a)
+        m["s2_s7_angle"] = min(min(v - lo, hi - v) for v in s27)
+        m["spherical_range"] = min(lim.spherical_range - v for v in sph)
+        lo_b, hi_b = self.beta_limits
+        m["beta_range"] = min(min(v - lo_b, hi_b - v) for v in beta[0].tolist()) + 1e-9
+        m["collision"] = inf
+        colliding = False
+        pairs: list[tuple[str, str]] = []
+        dist = None
+        if self._collisions_on(collisions):
+            dist = self.collisions.distances(q)
+            close = dist.close[0]
+            slack = float(np.where(dist.exact[0] | ~close, dist.lower[0], dist.upper[0]).min()) - self.limits.safety_distance
+            colliding = bool(close.any())
+            m["collision"] = min(slack, -0.0) if colliding else max(slack, 0.0)
+            if colliding:
+                pairs = self.collisions.pair_names(close)
+        failed, margin = "", 0.0
+        for k in LIMITS:
+            if (colliding if k == "collision" else m[k] < 0.0):
+                failed, margin = k, m[k]
+                break
+        ok = not failed
+        tightest, tm = LIMITS[0], inf
+        for k in LIMITS:
+            r = m[k] / _SCALE[k]
+            if r < tm:  # the first smallest, as np.argmin
+                tightest, tm = k, r
+        if ok:
+            margin = m[tightest]
+        if not math.isfinite(margin):
+            margin = 0.0
+        return FeasibilityResult(np.array([ok]), np.array([failed], dtype="<U16"), np.array([margin]), np.array([tightest], dtype="<U16"),
+                                 {k: np.array([v]) for k, v in m.items()}, [pairs], legs, dist,
+                                 np.zeros(1, dtype=np.int64) if dist is not None else None)
 
     def _collisions_on(self, collisions: bool | None) -> bool:
         return (not self.ignore_collisions) if collisions is None else bool(collisions) and not self.ignore_collisions
@@ -239,9 +317,8 @@ class FeasibilityChecker:
             failed[bad] = k
             margin[bad] = margins[k][bad]
             ok &= ~bad
-        scale = {"ik": 1.0, "platform_z": 0.1, "type_I": 0.1, "s2_s7_angle": 1.0, "spherical_range": 1.0, "beta_range": 1.0, "collision": 0.1}
         M = np.stack([margins[k] for k in LIMITS], axis=0)
-        rel = M / np.array([scale[k] for k in LIMITS])[:, None]
+        rel = M / np.array([_SCALE[k] for k in LIMITS])[:, None]
         t_idx = np.argmin(rel, axis=0)
         tightest = np.array(LIMITS)[t_idx]
         tm = np.take_along_axis(M, t_idx[None, :], axis=0)[0]
@@ -256,7 +333,7 @@ class FeasibilityChecker:
         value closest to its bound, the bound, the margin (limit's unit, >= 0 inside) and
         ``ok``; ``within_limits``; ``failed`` (names); ``collisions`` (link pairs, distance).
         """
-        res = self.check_configurations(np.asarray(q, dtype=float)[None, :], collisions=True)
+        res = self.check_configuration(q)
         legs = res.legs
         lim = self.limits
         lo, hi = lim.s2_s7_angle
@@ -286,16 +363,17 @@ class FeasibilityChecker:
         entry("beta_range", b[i], {"min": lo_b, "max": hi_b}, mb[i], "rad", i + 1)
         collisions = []
         if not self.ignore_collisions:
-            d = self.collisions.distances(np.asarray(q, dtype=float)[None, :], exact="all")
-            k = int(np.argmin(d.lower[0]))
-            dmin = float(d.lower[0, k])
+            # Coal's values where all-pairs Coal would give them: the nearest pair and the close ones
+            k, dmin = self.collisions.nearest_pair(q)
             block["collision"] = {
                 "value": dmin, "limit": {"min": lim.safety_distance}, "margin": dmin - lim.safety_distance, "unit": "m",
                 "ok": not bool(res.pairs[0]), "nearest_pair": list(self.collisions.cyl.pair_bodies(k)),
                 "model": self.collision_model_name,
             }
-            for row in np.nonzero(res.distances.close[0])[0] if res.distances is not None else []:
-                collisions.append({"links": list(self.collisions.cyl.pair_bodies(int(row))), "distance_m": float(d.lower[0, row])})
+            close = np.nonzero(res.distances.close[0])[0] if res.distances is not None else np.zeros(0, dtype=int)
+            exact = self.collisions.coal_distances(q, close) if close.size else ()
+            for row, dist in zip(close.tolist(), exact):
+                collisions.append({"links": list(self.collisions.cyl.pair_bodies(int(row))), "distance_m": float(dist)})
         failed = [k for k, v in block.items() if not v["ok"]]
         return {"within_limits": not failed, "failed": failed, "collisions": collisions,
                 "ignore_collisions": self.ignore_collisions, **block}

@@ -1,0 +1,312 @@
+"""Compiled kernels of the feasibility engine: the cylinders' world segments from tree
+configurations, the distance bounds of cylinder pairs, and the leg limit quantities.
+
+The same formulas as the numpy route of :mod:`sixplusthree.model.collision` (the vectorised
+tree kinematics of :mod:`.tree_kinematics`, the sphere and capsule bounds of
+``CollisionChecker``) and of ``FeasibilityChecker.leg_state`` (eq. 36, Appendix B), written
+as loops over configurations and pairs that numba compiles (:mod:`sixplusthree.jit`): no
+temporaries, no per-call numpy overhead, so one configuration costs a few microseconds instead
+of milliseconds, and a batch costs what its arithmetic costs. Tests compare every kernel with
+the numpy route (to 1e-12 m and rad) and the verdicts with all-pairs Coal. Without numba the
+callers keep the numpy route (``HAVE_NUMBA`` False).
+
+Bounds of a pair of cylinders (radius r, axis segment start + t d, t in [0, 1]):
+
+* sphere bound: |c_a - c_b| - R_a - R_b - ``sphere_tol``, R = sqrt(h^2 + r^2) the radius of
+  the ball around a cylinder of half length h, a lower bound everywhere;
+* where that is below ``reach``: the capsule bound |x - y| - r_a - r_b (x, y the closest points
+  of the axis segments, Ericson), a lower bound, and where that is below ``near`` an upper
+  bound, the distance of two points of the cylinders (x and y moved towards each other across
+  their axes by at most their radius), or the distance of the capsules inside the cylinders if
+  smaller. Both closest points inside their segments: the two are equal, the exact distance.
+
+Units: metres, radians.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..jit import HAVE_NUMBA, jit
+
+if HAVE_NUMBA:
+    import numba
+
+    #: helpers inlined into the kernels (a call with a dozen array arguments costs more than the arithmetic)
+    _inline = numba.njit(cache=True, nogil=True, inline="always")
+else:  # pragma: no cover - exercised where numba is absent
+    _inline = jit
+
+__all__ = ["HAVE_NUMBA", "tree_segments", "pair_bounds_dense", "pair_bounds_entries", "leg_quantities"]
+
+
+@_inline
+def _clip01(x):
+    return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+
+
+@_inline
+def _closest(p1x, p1y, p1z, ax, ay, az, p2x, p2y, p2z, bx, by, bz):
+    """Closest points of segments p1 + s a and p2 + t b: (vx, vy, vz, s, t), v = x - y (the
+    branches of ``collision.segment_closest_T``)."""
+    rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
+    a = ax * ax + ay * ay + az * az
+    e = bx * bx + by * by + bz * bz
+    f = bx * rx + by * ry + bz * rz
+    c = ax * rx + ay * ry + az * rz
+    b = ax * bx + ay * by + az * bz
+    tiny = 1e-18
+    a_s = a if a > tiny else 1.0
+    e_s = e if e > tiny else 1.0
+    den = a * e - b * b
+    par = den <= 1e-12 * max(a * e, tiny)
+    s = 0.0 if par else _clip01((b * f - c * e) / den)
+    t = (b * s + f) / e_s
+    if t < 0.0:
+        s = _clip01(-c / a_s)
+    elif t > 1.0:
+        s = _clip01((b - c) / a_s)
+    if not a > tiny:
+        s = 0.0
+    t = _clip01((b * s + f) / e_s)
+    if not e > tiny:
+        t = 0.0
+    s = _clip01((b * t - c) / a_s) if a > tiny else 0.0
+    return rx + ax * s - bx * t, ry + ay * s - by * t, rz + az * s - bz * t, s, t
+
+
+@_inline
+def _capsule(start, d, ax, n, ga, gb, radius, inner_r, inner_half, near):
+    """(lower, upper) of the distance of cylinders ga, gb at configuration n (arrays (3, G, N))
+    from their capsules (module docstring); upper inf where lower is not below ``near``."""
+    vx, vy, vz, s, t = _closest(start[0, ga, n], start[1, ga, n], start[2, ga, n], d[0, ga, n], d[1, ga, n], d[2, ga, n],
+                                start[0, gb, n], start[1, gb, n], start[2, gb, n], d[0, gb, n], d[1, gb, n], d[2, gb, n])
+    ra, rb = radius[ga], radius[gb]
+    lo = math.sqrt(vx * vx + vy * vy + vz * vz) - ra - rb
+    if not lo < near:
+        return lo, np.inf
+    wx, wy, wz = vx, vy, vz
+    for k in range(2):
+        g = ga if k == 0 else gb
+        r = ra if k == 0 else rb
+        ux, uy, uz = ax[0, g, n], ax[1, g, n], ax[2, g, n]
+        vu = vx * ux + vy * uy + vz * uz
+        px, py, pz = vx - vu * ux, vy - vu * uy, vz - vu * uz
+        norm = math.sqrt(px * px + py * py + pz * pz)
+        if norm > 1e-12:
+            m = min(r, norm) / norm
+            wx -= m * px
+            wy -= m * py
+            wz -= m * pz
+    if s > 0.0 and s < 1.0 and t > 0.0 and t < 1.0:
+        up = max(lo, 0.0)
+    else:
+        up = math.sqrt(wx * wx + wy * wy + wz * wz)
+    # the capsules inside the cylinders (radius min(r, h), axis shortened by it at each end)
+    ia, ib = inner_half[ga], inner_half[gb]
+    cax = start[0, ga, n] + 0.5 * d[0, ga, n]
+    cay = start[1, ga, n] + 0.5 * d[1, ga, n]
+    caz = start[2, ga, n] + 0.5 * d[2, ga, n]
+    cbx = start[0, gb, n] + 0.5 * d[0, gb, n]
+    cby = start[1, gb, n] + 0.5 * d[1, gb, n]
+    cbz = start[2, gb, n] + 0.5 * d[2, gb, n]
+    uax, uay, uaz = ax[0, ga, n], ax[1, ga, n], ax[2, ga, n]
+    ubx, uby, ubz = ax[0, gb, n], ax[1, gb, n], ax[2, gb, n]
+    ix, iy, iz, _, _ = _closest(cax - ia * uax, cay - ia * uay, caz - ia * uaz, 2 * ia * uax, 2 * ia * uay, 2 * ia * uaz,
+                                cbx - ib * ubx, cby - ib * uby, cbz - ib * ubz, 2 * ib * ubx, 2 * ib * uby, 2 * ib * ubz)
+    inner = math.sqrt(ix * ix + iy * iy + iz * iz) - inner_r[ga] - inner_r[gb]
+    return lo, min(up, inner)
+
+
+@jit
+def pair_bounds_dense(start, d, ax, cen, first, second, radius, sphere, inner_r, inner_half, sphere_tol, reach, near,
+                      lower, upper, ask, close, safety, band, ask_all):
+    """Bounds of every pair (first[k], second[k]) at every configuration, into ``lower`` and
+    ``upper`` (P, N) (configurations innermost: contiguous reads of the segments (3, G, N) from
+    :func:`tree_segments`); ``ask`` (P, N) where the bounds straddle ``safety`` +- ``band``
+    (every entry with ``ask_all``: Coal decides there), ``close`` the verdict of the others
+    (upper < safety - band). Returns the number of entries asked."""
+    P, N = lower.shape
+    asked = 0
+    for k in range(P):
+        ga, gb = first[k], second[k]
+        rs = sphere[ga] + sphere[gb] + sphere_tol
+        for n in range(N):
+            dx = cen[0, ga, n] - cen[0, gb, n]
+            dy = cen[1, ga, n] - cen[1, gb, n]
+            dz = cen[2, ga, n] - cen[2, gb, n]
+            lo = math.sqrt(dx * dx + dy * dy + dz * dz) - rs
+            up = np.inf
+            if lo < reach:
+                lo, up = _capsule(start, d, ax, n, ga, gb, radius, inner_r, inner_half, near)
+            lower[k, n] = lo
+            upper[k, n] = up
+            a = ask_all or (lo < safety + band and up >= safety - band)
+            ask[k, n] = a
+            close[k, n] = (not a) and up < safety - band
+            asked += a
+    return asked
+
+
+@jit
+def pair_bounds_entries(start, d, ax, cen, rows, ks, first, second, radius, sphere, inner_r, inner_half, sphere_tol,
+                        reach, near, lower, upper):
+    """Bounds of the entries (configuration rows[e], pair ks[e]) into ``lower``, ``upper`` (E,)."""
+    for e in range(rows.shape[0]):
+        k, n = ks[e], rows[e]
+        ga, gb = first[k], second[k]
+        dx = cen[0, ga, n] - cen[0, gb, n]
+        dy = cen[1, ga, n] - cen[1, gb, n]
+        dz = cen[2, ga, n] - cen[2, gb, n]
+        lo = math.sqrt(dx * dx + dy * dy + dz * dz) - (sphere[ga] + sphere[gb] + sphere_tol)
+        if lo < reach:
+            lower[e], upper[e] = _capsule(start, d, ax, n, ga, gb, radius, inner_r, inner_half, near)
+        else:
+            lower[e] = lo
+            upper[e] = np.inf
+
+
+@jit
+def tree_segments(q, parent, kind, iq, axis, scale, Rp, tp, gjoint, gR, gt, ghalf, start, d, ax, cen):
+    """World axis segments of every cylinder for configurations q (N, nq): ``start`` + t ``d``
+    (t in [0, 1]), unit ``ax``, centre ``cen``, each (3, G, N). Joints as read by
+    :class:`~.tree_kinematics.TreeKinematics` (kind 0 free flyer, q = [x y z qx qy qz qw];
+    1 revolute about the unit ``axis`` by scale x q[iq], after the placement Rp, tp); parents
+    before children."""
+    N = q.shape[0]
+    nj = parent.shape[0]
+    G = gjoint.shape[0]
+    Rw = np.empty((nj, 3, 3))
+    tw = np.empty((nj, 3))
+    Rb = np.empty((3, 3))
+    E = np.empty((3, 3))
+    for n in range(N):
+        for i in range(3):
+            tw[0, i] = 0.0
+            for j in range(3):
+                Rw[0, i, j] = 1.0 if i == j else 0.0
+        for jt in range(1, nj):
+            p = parent[jt]
+            for i in range(3):
+                acc = tw[p, i]
+                for m in range(3):
+                    acc += Rw[p, i, m] * tp[jt, m]
+                tw[jt, i] = acc
+                for j in range(3):
+                    acc = 0.0
+                    for m in range(3):
+                        acc += Rw[p, i, m] * Rp[jt, m, j]
+                    Rb[i, j] = acc
+            if kind[jt] == 0:
+                o = iq[jt]
+                x, y, z, w = q[n, o + 3], q[n, o + 4], q[n, o + 5], q[n, o + 6]
+                nq = math.sqrt(x * x + y * y + z * z + w * w)
+                x, y, z, w = x / nq, y / nq, z / nq, w / nq
+                E[0, 0], E[0, 1], E[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+                E[1, 0], E[1, 1], E[1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+                E[2, 0], E[2, 1], E[2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+                for i in range(3):
+                    acc = tw[jt, i]
+                    for m in range(3):
+                        acc += Rb[i, m] * q[n, o + m]
+                    tw[jt, i] = acc
+            else:
+                a = scale[jt] * q[n, iq[jt]]
+                sa, ca = math.sin(a), 1.0 - math.cos(a)
+                wx, wy, wz = axis[jt, 0], axis[jt, 1], axis[jt, 2]
+                # exp([w] a) = I + sin(a) K + (1 - cos(a)) K^2 (Rodrigues)
+                E[0, 0] = 1.0 - ca * (wy * wy + wz * wz)
+                E[1, 1] = 1.0 - ca * (wx * wx + wz * wz)
+                E[2, 2] = 1.0 - ca * (wx * wx + wy * wy)
+                E[0, 1] = -sa * wz + ca * wx * wy
+                E[1, 0] = sa * wz + ca * wx * wy
+                E[0, 2] = sa * wy + ca * wx * wz
+                E[2, 0] = -sa * wy + ca * wx * wz
+                E[1, 2] = -sa * wx + ca * wy * wz
+                E[2, 1] = sa * wx + ca * wy * wz
+            for i in range(3):
+                for j in range(3):
+                    Rw[jt, i, j] = Rb[i, 0] * E[0, j] + Rb[i, 1] * E[1, j] + Rb[i, 2] * E[2, j]
+        for g in range(G):
+            jg = gjoint[g]
+            h = ghalf[g]
+            for i in range(3):
+                c = tw[jg, i]
+                z = 0.0
+                for m in range(3):
+                    c += Rw[jg, i, m] * gt[g, m]
+                    z += Rw[jg, i, m] * gR[g, m, 2]
+                ax[i, g, n] = z
+                cen[i, g, n] = c
+                start[i, g, n] = c - h * z
+                d[i, g, n] = 2.0 * h * z
+
+
+@_inline
+def _angle(ax, ay, az, bx, by, bz):
+    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    return math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz)
+
+
+@_inline
+def _rotate(kx, ky, kz, ang, vx, vy, vz):
+    """Rodrigues rotation of v by ang about the unit k (``geometry.rotate``)."""
+    c, s = math.cos(ang), math.sin(ang)
+    kv = kx * vx + ky * vy + kz * vz
+    cx, cy, cz = ky * vz - kz * vy, kz * vx - kx * vz, kx * vy - ky * vx
+    return (vx * c + cx * s + kx * kv * (1.0 - c), vy * c + cy * s + ky * kv * (1.0 - c), vz * c + cz * s + kz * kv * (1.0 - c))
+
+
+@jit
+def leg_quantities(q, iq_root, iq_legs, iq_beta, F, e1, e2_0, u_0, dpl, phi, l2, l3, l7, l4,
+                   axis_distance, rho, s2_s7, spherical, normal, link2, link3, position, beta):
+    """The leg limit quantities of ``FeasibilityChecker.leg_state`` for tree configurations q
+    (N, nq), per configuration n and leg i: |S_i - axis_i| (``axis_distance``), |S_i - F_i|
+    (``rho``), the angle of s_i2 and s_i7, the spherical-joint angle (link i3 against link i4),
+    the five-bar normal e_i2, the unit directions of links i2 and i3 (each (N, 3) or (N, 3, 3));
+    and the platform position (N, 3) and beta (N, 3). ``iq_legs`` (3, 5): the q indices of
+    theta1, theta2, the elbow, theta3, the knee of each leg; geometry arrays per leg (eq. 36)."""
+    N = q.shape[0]
+    for n in range(N):
+        o = iq_root
+        px, py, pz = q[n, o], q[n, o + 1], q[n, o + 2]
+        x, y, z, w = q[n, o + 3], q[n, o + 4], q[n, o + 5], q[n, o + 6]
+        nq = math.sqrt(x * x + y * y + z * z + w * w)
+        x, y, z, w = x / nq, y / nq, z / nq, w / nq
+        Q00, Q01, Q02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+        Q10, Q11, Q12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+        Q20, Q21, Q22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+        position[n, 0], position[n, 1], position[n, 2] = px, py, pz
+        for i in range(3):
+            beta[n, i] = q[n, iq_beta[i]]
+            t1 = q[n, iq_legs[i, 0]]
+            t2 = q[n, iq_legs[i, 1]]
+            t23 = t2 + q[n, iq_legs[i, 2]]
+            kx, ky, kz = e1[i, 0], e1[i, 1], e1[i, 2]
+            nx, ny, nz = _rotate(kx, ky, kz, t1, e2_0[i, 0], e2_0[i, 1], e2_0[i, 2])
+            ux, uy, uz = _rotate(kx, ky, kz, t1, u_0[i, 0], u_0[i, 1], u_0[i, 2])
+            c2, s2 = math.cos(t2), math.sin(t2)
+            c3, s3 = math.cos(t23), math.sin(t23)
+            d2x, d2y, d2z = c2 * kx + s2 * ux, c2 * ky + s2 * uy, c2 * kz + s2 * uz
+            d3x, d3y, d3z = c3 * kx + s3 * ux, c3 * ky + s3 * uy, c3 * kz + s3 * uz
+            Fx, Fy, Fz = F[i, 0], F[i, 1], F[i, 2]
+            Ex, Ey, Ez = Fx + l2[i] * d2x, Fy + l2[i] * d2y, Fz + l2[i] * d2z
+            Sx, Sy, Sz = Ex + l3[i] * d3x, Ey + l3[i] * d3y, Ez + l3[i] * d3z
+            Gx, Gy, Gz = Ex - l7[i] * d3x, Ey - l7[i] * d3y, Ez - l7[i] * d3z
+            Dx = px + Q00 * dpl[i, 0] + Q01 * dpl[i, 1] + Q02 * dpl[i, 2]
+            Dy = py + Q10 * dpl[i, 0] + Q11 * dpl[i, 1] + Q12 * dpl[i, 2]
+            Dz = pz + Q20 * dpl[i, 0] + Q21 * dpl[i, 1] + Q22 * dpl[i, 2]
+            wx, wy, wz = Sx - Fx, Sy - Fy, Sz - Fz
+            we = wx * kx + wy * ky + wz * kz
+            ax_, ay_, az_ = wx - we * kx, wy - we * ky, wz - we * kz
+            axis_distance[n, i] = math.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_)
+            rho[n, i] = math.sqrt(wx * wx + wy * wy + wz * wz)
+            s2x, s2y, s2z = Ex - Fx, Ey - Fy, Ez - Fz
+            s2_s7[n, i] = _angle(s2x, s2y, s2z, Gx - Ex, Gy - Ey, Gz - Ez)
+            l3x, l3y, l3z = Sx - Ex, Sy - Ey, Sz - Ez
+            spherical[n, i] = _angle(l3x, l3y, l3z, Dx - Sx, Dy - Sy, Dz - Sz)
+            normal[n, i, 0], normal[n, i, 1], normal[n, i, 2] = nx, ny, nz
+            link2[n, i, 0], link2[n, i, 1], link2[n, i, 2] = s2x / l2[i], s2y / l2[i], s2z / l2[i]
+            link3[n, i, 0], link3[n, i, 1], link3[n, i, 2] = l3x / l3[i], l3y / l3[i], l3z / l3[i]
