@@ -34,7 +34,8 @@ from ..jit import HAVE_NUMBA, jit
 if HAVE_NUMBA:
     import numba
 
-    #: helpers inlined into the kernels (a call with a dozen array arguments costs more than the arithmetic)
+    #: small helpers inlined into the kernels (a call with a dozen array arguments costs more
+    #: than their arithmetic); _capsule is not inlined, so the sphere-bound loop stays tight
     _inline = numba.njit(cache=True, nogil=True, inline="always")
 else:  # pragma: no cover - exercised where numba is absent
     _inline = jit
@@ -77,12 +78,12 @@ def _closest(p1x, p1y, p1z, ax, ay, az, p2x, p2y, p2z, bx, by, bz):
     return rx + ax * s - bx * t, ry + ay * s - by * t, rz + az * s - bz * t, s, t
 
 
-@_inline
+@jit
 def _capsule(start, d, ax, n, ga, gb, radius, inner_r, inner_half, near):
-    """(lower, upper) of the distance of cylinders ga, gb at configuration n (arrays (3, G, N))
+    """(lower, upper) of the distance of cylinders ga, gb at configuration n (arrays (N, G, 3))
     from their capsules (module docstring); upper inf where lower is not below ``near``."""
-    vx, vy, vz, s, t = _closest(start[0, ga, n], start[1, ga, n], start[2, ga, n], d[0, ga, n], d[1, ga, n], d[2, ga, n],
-                                start[0, gb, n], start[1, gb, n], start[2, gb, n], d[0, gb, n], d[1, gb, n], d[2, gb, n])
+    vx, vy, vz, s, t = _closest(start[n, ga, 0], start[n, ga, 1], start[n, ga, 2], d[n, ga, 0], d[n, ga, 1], d[n, ga, 2],
+                                start[n, gb, 0], start[n, gb, 1], start[n, gb, 2], d[n, gb, 0], d[n, gb, 1], d[n, gb, 2])
     ra, rb = radius[ga], radius[gb]
     lo = math.sqrt(vx * vx + vy * vy + vz * vz) - ra - rb
     if not lo < near:
@@ -91,7 +92,7 @@ def _capsule(start, d, ax, n, ga, gb, radius, inner_r, inner_half, near):
     for k in range(2):
         g = ga if k == 0 else gb
         r = ra if k == 0 else rb
-        ux, uy, uz = ax[0, g, n], ax[1, g, n], ax[2, g, n]
+        ux, uy, uz = ax[n, g, 0], ax[n, g, 1], ax[n, g, 2]
         vu = vx * ux + vy * uy + vz * uz
         px, py, pz = vx - vu * ux, vy - vu * uy, vz - vu * uz
         norm = math.sqrt(px * px + py * py + pz * pz)
@@ -106,14 +107,14 @@ def _capsule(start, d, ax, n, ga, gb, radius, inner_r, inner_half, near):
         up = math.sqrt(wx * wx + wy * wy + wz * wz)
     # the capsules inside the cylinders (radius min(r, h), axis shortened by it at each end)
     ia, ib = inner_half[ga], inner_half[gb]
-    cax = start[0, ga, n] + 0.5 * d[0, ga, n]
-    cay = start[1, ga, n] + 0.5 * d[1, ga, n]
-    caz = start[2, ga, n] + 0.5 * d[2, ga, n]
-    cbx = start[0, gb, n] + 0.5 * d[0, gb, n]
-    cby = start[1, gb, n] + 0.5 * d[1, gb, n]
-    cbz = start[2, gb, n] + 0.5 * d[2, gb, n]
-    uax, uay, uaz = ax[0, ga, n], ax[1, ga, n], ax[2, ga, n]
-    ubx, uby, ubz = ax[0, gb, n], ax[1, gb, n], ax[2, gb, n]
+    cax = start[n, ga, 0] + 0.5 * d[n, ga, 0]
+    cay = start[n, ga, 1] + 0.5 * d[n, ga, 1]
+    caz = start[n, ga, 2] + 0.5 * d[n, ga, 2]
+    cbx = start[n, gb, 0] + 0.5 * d[n, gb, 0]
+    cby = start[n, gb, 1] + 0.5 * d[n, gb, 1]
+    cbz = start[n, gb, 2] + 0.5 * d[n, gb, 2]
+    uax, uay, uaz = ax[n, ga, 0], ax[n, ga, 1], ax[n, ga, 2]
+    ubx, uby, ubz = ax[n, gb, 0], ax[n, gb, 1], ax[n, gb, 2]
     ix, iy, iz, _, _ = _closest(cax - ia * uax, cay - ia * uay, caz - ia * uaz, 2 * ia * uax, 2 * ia * uay, 2 * ia * uaz,
                                 cbx - ib * ubx, cby - ib * uby, cbz - ib * ubz, 2 * ib * ubx, 2 * ib * uby, 2 * ib * ubz)
     inner = math.sqrt(ix * ix + iy * iy + iz * iz) - inner_r[ga] - inner_r[gb]
@@ -122,31 +123,43 @@ def _capsule(start, d, ax, n, ga, gb, radius, inner_r, inner_half, near):
 
 @jit
 def pair_bounds_dense(start, d, ax, cen, first, second, radius, sphere, inner_r, inner_half, sphere_tol, reach, near,
-                      lower, upper, ask, close, safety, band, ask_all):
+                      lower, upper, ask, close, safety, band, ask_all, row_min, row_close):
     """Bounds of every pair (first[k], second[k]) at every configuration, into ``lower`` and
-    ``upper`` (P, N) (configurations innermost: contiguous reads of the segments (3, G, N) from
-    :func:`tree_segments`); ``ask`` (P, N) where the bounds straddle ``safety`` +- ``band``
-    (every entry with ``ask_all``: Coal decides there), ``close`` the verdict of the others
-    (upper < safety - band). Returns the number of entries asked."""
-    P, N = lower.shape
+    ``upper`` (N, P) (segments (N, G, 3) from :func:`tree_segments`: one configuration's
+    cylinders stay in the cache while its pairs are bounded); ``ask`` (N, P) where the bounds
+    straddle ``safety`` +- ``band`` (every entry with ``ask_all``: Coal decides there),
+    ``close`` the verdict of the others (upper < safety - band). Per configuration over the
+    entries not asked: ``row_min`` (N,) the smallest distance that decides the verdict (upper
+    where close, else lower) and ``row_close`` (N,) any close. Returns the number asked."""
+    N, P = lower.shape
     asked = 0
-    for k in range(P):
-        ga, gb = first[k], second[k]
-        rs = sphere[ga] + sphere[gb] + sphere_tol
-        for n in range(N):
-            dx = cen[0, ga, n] - cen[0, gb, n]
-            dy = cen[1, ga, n] - cen[1, gb, n]
-            dz = cen[2, ga, n] - cen[2, gb, n]
+    for n in range(N):
+        vmin = np.inf
+        hit = False
+        for k in range(P):
+            ga, gb = first[k], second[k]
+            rs = sphere[ga] + sphere[gb] + sphere_tol
+            dx = cen[n, ga, 0] - cen[n, gb, 0]
+            dy = cen[n, ga, 1] - cen[n, gb, 1]
+            dz = cen[n, ga, 2] - cen[n, gb, 2]
             lo = math.sqrt(dx * dx + dy * dy + dz * dz) - rs
             up = np.inf
             if lo < reach:
                 lo, up = _capsule(start, d, ax, n, ga, gb, radius, inner_r, inner_half, near)
-            lower[k, n] = lo
-            upper[k, n] = up
+            lower[n, k] = lo
+            upper[n, k] = up
             a = ask_all or (lo < safety + band and up >= safety - band)
-            ask[k, n] = a
-            close[k, n] = (not a) and up < safety - band
+            ask[n, k] = a
+            cl = (not a) and up < safety - band
+            close[n, k] = cl
             asked += a
+            if not a:
+                v = up if cl else lo
+                if v < vmin:
+                    vmin = v
+                hit = hit or cl
+        row_min[n] = vmin
+        row_close[n] = hit
     return asked
 
 
@@ -157,9 +170,9 @@ def pair_bounds_entries(start, d, ax, cen, rows, ks, first, second, radius, sphe
     for e in range(rows.shape[0]):
         k, n = ks[e], rows[e]
         ga, gb = first[k], second[k]
-        dx = cen[0, ga, n] - cen[0, gb, n]
-        dy = cen[1, ga, n] - cen[1, gb, n]
-        dz = cen[2, ga, n] - cen[2, gb, n]
+        dx = cen[n, ga, 0] - cen[n, gb, 0]
+        dy = cen[n, ga, 1] - cen[n, gb, 1]
+        dz = cen[n, ga, 2] - cen[n, gb, 2]
         lo = math.sqrt(dx * dx + dy * dy + dz * dz) - (sphere[ga] + sphere[gb] + sphere_tol)
         if lo < reach:
             lower[e], upper[e] = _capsule(start, d, ax, n, ga, gb, radius, inner_r, inner_half, near)
@@ -171,7 +184,7 @@ def pair_bounds_entries(start, d, ax, cen, rows, ks, first, second, radius, sphe
 @jit
 def tree_segments(q, parent, kind, iq, axis, scale, Rp, tp, gjoint, gR, gt, ghalf, start, d, ax, cen):
     """World axis segments of every cylinder for configurations q (N, nq): ``start`` + t ``d``
-    (t in [0, 1]), unit ``ax``, centre ``cen``, each (3, G, N). Joints as read by
+    (t in [0, 1]), unit ``ax``, centre ``cen``, each (N, G, 3). Joints as read by
     :class:`~.tree_kinematics.TreeKinematics` (kind 0 free flyer, q = [x y z qx qy qz qw];
     1 revolute about the unit ``axis`` by scale x q[iq], after the placement Rp, tp); parents
     before children."""
@@ -238,10 +251,10 @@ def tree_segments(q, parent, kind, iq, axis, scale, Rp, tp, gjoint, gR, gt, ghal
                 for m in range(3):
                     c += Rw[jg, i, m] * gt[g, m]
                     z += Rw[jg, i, m] * gR[g, m, 2]
-                ax[i, g, n] = z
-                cen[i, g, n] = c
-                start[i, g, n] = c - h * z
-                d[i, g, n] = 2.0 * h * z
+                ax[n, g, i] = z
+                cen[n, g, i] = c
+                start[n, g, i] = c - h * z
+                d[n, g, i] = 2.0 * h * z
 
 
 @_inline

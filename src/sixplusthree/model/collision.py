@@ -178,11 +178,16 @@ class PairDistances:
     #: axis segment, for callers that bound pieces of it (the march's clearance proofs)
     start: np.ndarray | None = None
     direction: np.ndarray | None = None
+    #: (N,) per configuration (dense compiled route): the smallest distance that decides the
+    #: verdict (Coal's where exact, else upper where close, else lower) and whether any pair is close
+    row_min: np.ndarray | None = None
+    row_close: np.ndarray | None = None
 
     def rows(self, idx: np.ndarray) -> PairDistances:
         """The configurations ``idx`` of these distances."""
         seg = (None, None) if self.start is None else (self.start[:, :, idx], self.direction[:, :, idx])
-        return PairDistances(self.lower[idx], self.upper[idx], self.exact[idx], self.close[idx], 0, *seg)
+        rows = (None, None) if self.row_min is None else (self.row_min[idx], self.row_close[idx])
+        return PairDistances(self.lower[idx], self.upper[idx], self.exact[idx], self.close[idx], 0, *seg, *rows)
 
 
 def _kernel_tables(kin: TreeKinematics, cyl: CylinderSet) -> tuple:
@@ -243,9 +248,13 @@ class CollisionChecker:
         """World axis segments of every cylinder at tree configurations q (N, nq): start, direction
         (start + t direction, t in [0, 1]), unit axis and centre, each (3, G, N) (compiled
         :func:`.capsules.tree_segments`)."""
+        return tuple(x.transpose(2, 1, 0) for x in self._segments(q))
+
+    def _segments(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`segments` in the kernels' layout, each (N, G, 3) contiguous."""
         q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
         G, n = self.cyl.radius.size, q.shape[0]
-        out = [np.empty((3, G, n)) for _ in range(4)]
+        out = [np.empty((n, G, 3)) for _ in range(4)]
         capsules.tree_segments(q, *self._tables, *out)
         return out[0], out[1], out[2], out[3]
 
@@ -269,7 +278,7 @@ class CollisionChecker:
         c = self.cyl
         q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
         n = q.shape[0]
-        start, d, axis, cen = self.segments(q)
+        start, d, axis, cen = self._segments(q)
         geo = (c.radius, self._sphere, self._inner_radius, self._inner_half, SPHERE_TOL, self._reach(exact, tight),
                self.safety + GJK_BAND)
         if pairs is not None:
@@ -280,19 +289,22 @@ class CollisionChecker:
             lo = np.empty(en.size)
             up = np.empty(en.size)
             capsules.pair_bounds_entries(start, d, axis, cen, en, ep, c.first, c.second, *geo, lo, up)
-            return self._finish_entries(q, n, en, ep, lo, up, exact, start, d)
-        lower = np.empty((c.n_pairs, n))  # (P, N) storage, returned as (N, P) views
-        upper = np.empty((c.n_pairs, n))
-        ask = np.empty((c.n_pairs, n), dtype=bool)
-        close = np.empty((c.n_pairs, n), dtype=bool)
+            return self._finish_entries(q, n, en, ep, lo, up, exact, start.transpose(2, 1, 0), d.transpose(2, 1, 0))
+        lower = np.empty((n, c.n_pairs))
+        upper = np.empty((n, c.n_pairs))
+        ask = np.empty((n, c.n_pairs), dtype=bool)
+        close = np.empty((n, c.n_pairs), dtype=bool)
+        row_min = np.empty(n)
+        row_close = np.empty(n, dtype=bool)
         asked = capsules.pair_bounds_dense(start, d, axis, cen, c.first, c.second, *geo, lower, upper, ask, close, self.safety,
-                                           GJK_BAND, exact != "margin")
-        lower, upper, ask, close = lower.T, upper.T, ask.T, close.T
+                                           GJK_BAND, exact != "margin", row_min, row_close)
         if asked:
             rows, ks = np.nonzero(ask)
             lower[rows, ks] = upper[rows, ks] = dc = self._coal_distances(q, rows, ks)
-            close[rows, ks] = dc < self.safety
-        return PairDistances(lower, upper, ask, close, int(asked))
+            close[rows, ks] = hit = dc < self.safety
+            np.minimum.at(row_min, rows, dc)
+            row_close[rows[hit]] = True
+        return PairDistances(lower, upper, ask, close, int(asked), row_min=row_min, row_close=row_close)
 
     def _numpy_distances(self, q, exact: str, pairs, tight: float) -> PairDistances:
         """:meth:`distances` on the numpy route (the reference of the compiled one)."""
@@ -486,7 +498,7 @@ class CollisionChecker:
         true one, which the capsule bound does not exceed)."""
         c = self.cyl
         q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float))[:1])
-        start, d, axis, cen = self.segments(q1)
+        start, d, axis, cen = self._segments(q1)
         P = c.n_pairs
         lo = np.empty(P)
         up = np.empty(P)

@@ -252,8 +252,11 @@ class FeasibilityChecker:
         if self._collisions_on(collisions):
             dist = self.collisions.distances(q)
             close = dist.close[0]
-            slack = float(np.where(dist.exact[0] | ~close, dist.lower[0], dist.upper[0]).min()) - self.limits.safety_distance
-            colliding = bool(close.any())
+            if dist.row_min is not None:
+                slack, colliding = float(dist.row_min[0]) - self.limits.safety_distance, bool(dist.row_close[0])
+            else:
+                slack = float(np.where(dist.exact[0] | ~close, dist.lower[0], dist.upper[0]).min()) - self.limits.safety_distance
+                colliding = bool(close.any())
             m["collision"] = min(slack, -0.0) if colliding else max(slack, 0.0)
             if colliding:
                 pairs = self.collisions.pair_names(close)
@@ -303,9 +306,12 @@ class FeasibilityChecker:
                 pair_mask = pair_mask(kin)
             if sel.size:
                 dist = self.collisions.distances(q[sel], pairs=None if pair_mask is None else np.asarray(pair_mask, dtype=bool)[sel], tight=tight)
-                slack = np.where(dist.exact, dist.lower, np.where(dist.close, dist.upper, dist.lower)) - self.limits.safety_distance
-                hit = dist.close.any(axis=1)
-                margins["collision"][sel] = np.where(hit, np.minimum(slack.min(axis=1), -0.0), np.maximum(slack.min(axis=1), 0.0))
+                if dist.row_min is not None:
+                    smin, hit = dist.row_min - self.limits.safety_distance, dist.row_close
+                else:
+                    slack = np.where(dist.exact, dist.lower, np.where(dist.close, dist.upper, dist.lower)) - self.limits.safety_distance
+                    smin, hit = slack.min(axis=1), dist.close.any(axis=1)
+                margins["collision"][sel] = np.where(hit, np.minimum(smin, -0.0), np.maximum(smin, 0.0))
                 colliding[sel] = hit
                 for row in np.nonzero(hit)[0]:
                     pairs[sel[row]] = self.collisions.pair_names(dist.close[row])

@@ -91,8 +91,12 @@ def closeness_measures(checker: FeasibilityChecker, ik, legs) -> np.ndarray:
     cols = []
     for i in range(3):
         cols += [axis[:, i], sn[:, i], sn[:, i], sn[:, i]]
-    ub, inv = np.unique(ik.beta, axis=0, return_inverse=True)
-    inv = inv.reshape(-1)
+    # beta changes seldom along a path: one evaluation per run of equal rows (np.unique's sort
+    # of the rows cost more than the measures)
+    b = np.asarray(ik.beta, dtype=float)
+    new_run = np.ones(b.shape[0], dtype=bool)
+    new_run[1:] = np.any(b[1:] != b[:-1], axis=1)
+    ub, inv = b[new_run], np.cumsum(new_run) - 1
     cols.append(set_one_from_beta(ub, g.R_p, g.l4)[inv])
     cols.append(set_two_from_beta(ub, g.R_p)[inv])
     return np.stack(cols, axis=-1).reshape(n, -1)
@@ -145,7 +149,7 @@ def normalised_margin(margins: dict[str, np.ndarray], names=KINEMATIC_LIMITS) ->
 def exact_collision_minimum(checker: FeasibilityChecker, q: np.ndarray, bound_margin: np.ndarray,
                             max_evaluations: int = 30) -> tuple[float, int, int, bool]:
     """(margin m, sample, evaluations, proved): the smallest clearance beyond the safety distance over
-    the samples, exact (Coal for every pair, ``distances(exact="all")``), by branch and bound on
+    the samples, exact (all-pairs Coal's minimum, ``CollisionChecker.nearest_pair``), by branch and bound on
     the engine's lower bounds ``bound_margin`` (N,): samples in increasing bound order until the
     next bound exceeds the best exact value (at most ``max_evaluations``; ``proved`` False then: the
     result is the best exact value found, an upper bound of the minimum)."""
@@ -157,8 +161,7 @@ def exact_collision_minimum(checker: FeasibilityChecker, q: np.ndarray, bound_ma
         if n >= max_evaluations:
             proved = False
             break
-        d = checker.collisions.distances(q[i : i + 1], exact="all")
-        m = float(d.lower[0].min()) - checker.limits.safety_distance
+        m = checker.collisions.nearest_pair(q[i])[1] - checker.limits.safety_distance  # all-pairs Coal's minimum
         n += 1
         if m < best:
             best, where = m, int(i)
