@@ -13,6 +13,10 @@ In one run, on the same random tree configurations (medians over ``--repeat`` ru
   configuration) and ``pin.computeCollisions`` (preallocated, margin set, stop at first = False);
   the ratio plain / fast is the speed goal of the fast route (>= 10x);
 * the whole check per pose (``FeasibilityChecker.check_poses``: IK, every limit, collisions);
+* one configuration per call (:func:`single_configuration`): ``check_configuration``,
+  ``limits_report`` and all-pairs ``pin.computeDistances`` alone, wall and CPU (thread) time,
+  medians over 500 configurations (the IK-solved poses above, and 500 random ones), with the
+  verdicts against the batch route and all-pairs Coal;
 * ``--studies paper``: wall time of the translational (1 mm, 1 deg) and orientational (1 deg)
   workspaces on ``--jobs`` processes (goals 120 s and 60 s); ``coarse``: at 5 mm / 5 deg;
   ``--baseline REV`` (a git revision, e.g. ``f6d5241``, before the per-pair proofs of the march)
@@ -103,6 +107,51 @@ def baseline_source(rev: str, tmp: str) -> str:
     return os.path.join(tmp, "src")
 
 
+def _per_call(fn, qs, repeat: int) -> tuple[float, float]:
+    """Medians over every call (``qs`` run ``repeat`` times) of one call's wall and CPU time (us)."""
+    import time
+
+    wall, cpu = [], []
+    for _ in range(repeat):
+        for qk in qs:
+            t0, c0 = time.perf_counter(), time.thread_time()
+            fn(qk)
+            c1, t1 = time.thread_time(), time.perf_counter()
+            wall.append(t1 - t0)
+            cpu.append(c1 - c0)
+    return float(np.median(wall)) * 1e6, float(np.median(cpu)) * 1e6
+
+
+def single_configuration(robot, ch, qs, data, gdata, repeat: int) -> dict:
+    """One configuration per call on the configurations ``qs``: ``check_configuration`` (every
+    limit and every pair), ``limits_report`` (what ik, fk and view print), all-pairs
+    ``pin.computeDistances`` alone (the baseline), and the verdicts of the first two against
+    the batch route and all-pairs Coal."""
+    cm = ch.gmodel
+    margin = robot.params.limits.safety_distance
+    ch.check_configuration(qs[0])  # compile (or load the cached kernels)
+    res: dict = {"single_configurations": int(len(qs)), "single_feasible": int(ch.check_configurations(qs).ok.sum())}
+    for name, fn in (("single_configuration_check", ch.check_configuration),
+                     ("limits_report", ch.limits_report),
+                     ("computeDistances_one_configuration", lambda qk: pin.computeDistances(robot.model, data, cm, gdata, qk))):
+        w, c = _per_call(fn, qs, max(1, repeat // 3))
+        res[f"{name}_us"] = w
+        res[f"{name}_cpu_us"] = c
+    res["ratio_computeDistances_over_single_check_cpu"] = res["computeDistances_one_configuration_cpu_us"] / res["single_configuration_check_cpu_us"]
+    batch = ch.check_configurations(qs)
+    same = 0
+    coal_same = 0
+    for k, qk in enumerate(qs):
+        one = ch.check_configuration(qk)
+        same += bool(one.ok[0] == batch.ok[k] and one.failed[0] == batch.failed[k])
+        pin.computeDistances(robot.model, data, cm, gdata, qk)
+        ref = np.array([r.min_distance for r in gdata.distanceResults]) < margin
+        coal_same += bool(np.array_equal(one.distances.close[0], ref))
+    res["single_verdicts_equal_batch"] = f"{same}/{len(qs)}"
+    res["single_pair_verdicts_equal_all_pairs_coal"] = f"{coal_same}/{len(qs)}"
+    return res
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--params", default="paper_workspace")
@@ -175,7 +224,16 @@ def main() -> None:
     out["check_poses_us_per_pose"] = median_time(lambda: ch.check_poses(p, Q, beta), args.repeat) / n * 1e6
     kin = FeasibilityChecker(robot, ignore_collisions=True)
     out["check_poses_kinematic_only_us_per_pose"] = median_time(lambda: kin.check_poses(p, Q, beta), args.repeat) / n * 1e6
-    out["single_configuration_check_us"] = median_time(lambda: ch.check_configuration(q[0]), 50) * 1e6
+    # one configuration at a time (ik, fk, view, the explorer): the compiled one-configuration
+    # route against all-pairs Coal on the same configurations, wall and CPU time per call, at
+    # the workspace poses above (IK solved; what the commands see) and at random joint angles
+    from sixplusthree.kinematics.inverse import solve_batch
+    from sixplusthree.model.configuration import tree_configurations
+
+    ik = solve_batch(robot.geometry, p, Q, beta, ch.branch)
+    qw = tree_configurations(robot, ik)[ik.ok][:500]
+    for tag, qs in (("workspace_poses", qw), ("random_configurations", q[:500])):
+        out.update({f"{k}_{tag}": v for k, v in single_configuration(robot, ch, qs, data, gdata, args.repeat).items()})
     if args.studies != "none":
         import tempfile
 

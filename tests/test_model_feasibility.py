@@ -138,7 +138,8 @@ def test_one_configuration_route_equals_the_batch(robot_proto, model_name):
     q[:, legs] += rng.normal(0.0, 1.0, (600, legs.size)) * spread
     q[:, robot_proto.redundant_q] += rng.normal(0.0, 0.3, (600, 3))
     batch = ch.check_configurations(q)
-    assert 0.2 < batch.ok.mean() < 0.8 and set(batch.failed) >= {"", "collision", "spherical_range"}
+    assert 0.2 < batch.ok.mean() < 0.8 and set(batch.failed) >= {None, "collision", "spherical_range"}
+    assert all((f is None) == bool(ok) for f, ok in zip(batch.failed, batch.ok))  # None exactly on a pass
     for k in range(len(q)):
         one = ch.check_configuration(q[k])
         assert (one.ok[0], one.failed[0], one.tightest[0], one.margin[0], one.pairs[0]) == (

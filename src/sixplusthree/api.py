@@ -176,8 +176,8 @@ def check_feasibility(robot: Robot, position, rotation=None, beta=None, collisio
     pz = pose(robot, position, rotation, beta)
     res = FeasibilityChecker(robot, collision_model, ignore_collisions).check_poses(
         pz.position[None], pz.rotation[None], pz.beta[None], all_limits=True)
-    failed = str(res.failed[0])
-    return Feasibility(ok=bool(res.ok[0]), failed=failed or None, tightest=str(res.tightest[0]),
+    failed = res.failed[0]
+    return Feasibility(ok=bool(res.ok[0]), failed=None if failed is None else str(failed), tightest=str(res.tightest[0]),
                        margins={k: float(np.asarray(v).reshape(-1)[0]) for k, v in res.margins.items()},
                        pairs=[tuple(p) for p in res.pairs[0]])
 

@@ -72,12 +72,12 @@ class LegState:
 
 @dataclass
 class FeasibilityResult:
-    """Per pose: ``ok``, the first failed limit (``""`` when ok), its margin (for ok poses the
+    """Per pose: ``ok``, the first failed limit (None when ok), its margin (for ok poses the
     margin of ``tightest``, the limit nearest to failing relative to its scale), every limit's
     margin (``margins[name]`` (N,)), and the colliding pairs by link name."""
 
     ok: np.ndarray  # (N,) bool
-    failed: np.ndarray  # (N,) str
+    failed: np.ndarray  # (N,) object: the limit's name, None when ok
     margin: np.ndarray  # (N,) in the unit of the failed (or tightest) limit
     tightest: np.ndarray  # (N,) str
     margins: dict[str, np.ndarray]
@@ -260,12 +260,12 @@ class FeasibilityChecker:
             m["collision"] = min(slack, -0.0) if colliding else max(slack, 0.0)
             if colliding:
                 pairs = self.collisions.pair_names(close)
-        failed, margin = "", 0.0
+        failed, margin = None, 0.0
         for k in LIMITS:
             if (colliding if k == "collision" else m[k] < 0.0):
                 failed, margin = k, m[k]
                 break
-        ok = not failed
+        ok = failed is None
         tightest, tm = LIMITS[0], inf
         for k in LIMITS:
             r = m[k] / _SCALE[k]
@@ -275,7 +275,9 @@ class FeasibilityChecker:
             margin = m[tightest]
         if not math.isfinite(margin):
             margin = 0.0
-        return FeasibilityResult(np.array([ok]), np.array([failed], dtype="<U16"), np.array([margin]), np.array([tightest], dtype="<U16"),
+        out = np.empty(1, dtype=object)
+        out[0] = failed
+        return FeasibilityResult(np.array([ok]), out, np.array([margin]), np.array([tightest], dtype="<U16"),
                                  {k: np.array([v]) for k, v in m.items()}, [pairs], legs, dist,
                                  np.zeros(1, dtype=np.int64) if dist is not None else None)
 
@@ -301,7 +303,7 @@ class FeasibilityChecker:
         if q is not None and self._collisions_on(collisions):
             sel = np.arange(n) if all_limits else np.nonzero(kin_ok)[0]
             if callable(pair_mask):
-                kin = FeasibilityResult(kin_ok, np.full(n, "", dtype="<U16"), np.zeros(n), np.full(n, "", dtype="<U16"),
+                kin = FeasibilityResult(kin_ok, np.full(n, None, dtype=object), np.zeros(n), np.full(n, "", dtype="<U16"),
                                         dict(margins), [[] for _ in range(n)], legs)
                 pair_mask = pair_mask(kin)
             if sel.size:
@@ -316,7 +318,7 @@ class FeasibilityChecker:
                 for row in np.nonzero(hit)[0]:
                     pairs[sel[row]] = self.collisions.pair_names(dist.close[row])
         ok = np.ones(n, dtype=bool)
-        failed = np.full(n, "", dtype="<U16")
+        failed = np.full(n, None, dtype=object)
         margin = np.zeros(n)
         for k in LIMITS:
             bad = (colliding if k == "collision" else margins[k] < 0.0) & ok
@@ -351,21 +353,25 @@ class FeasibilityChecker:
                 e["leg"] = int(leg)
             block[name] = e
 
-        z = float(self.robot_platform_z(q))
+        q = np.asarray(q, dtype=float)
+        z = float(q[self._leg_tables[0] + 2])  # the platform joint's z
         entry("platform_z", z, {"min": lim.platform_min_z}, z - lim.platform_min_z, "m")
-        a = legs.axis_distance[0]
-        i = int(np.argmin(a))
+        # on Python floats (first extreme, as np.argmin / np.argmax)
+        first_min = lambda v: min(range(len(v)), key=v.__getitem__)  # noqa: E731
+        a = legs.axis_distance[0].tolist()
+        i = first_min(a)
         entry("type_I", a[i], {"min": lim.min_S_to_axis1}, a[i] - lim.min_S_to_axis1, "m", i + 1)
-        m = np.minimum(legs.s2_s7[0] - lo, hi - legs.s2_s7[0])
-        i = int(np.argmin(m))
-        entry("s2_s7_angle", legs.s2_s7[0, i], {"min": lo, "max": hi}, m[i], "rad", i + 1)
-        s = legs.spherical[0]
-        i = int(np.argmax(s))
+        s27 = legs.s2_s7[0].tolist()
+        m = [min(v - lo, hi - v) for v in s27]
+        i = first_min(m)
+        entry("s2_s7_angle", s27[i], {"min": lo, "max": hi}, m[i], "rad", i + 1)
+        s = legs.spherical[0].tolist()
+        i = max(range(3), key=s.__getitem__)
         entry("spherical_range", s[i], {"max": lim.spherical_range}, lim.spherical_range - s[i], "rad", i + 1)
-        b = np.asarray(q)[self.robot.redundant_q]
+        b = q[self.robot.redundant_q].tolist()
         lo_b, hi_b = self.beta_limits
-        mb = np.minimum(b - lo_b, hi_b - b) + 1e-9
-        i = int(np.argmin(mb))
+        mb = [min(v - lo_b, hi_b - v) + 1e-9 for v in b]
+        i = first_min(mb)
         entry("beta_range", b[i], {"min": lo_b, "max": hi_b}, mb[i], "rad", i + 1)
         collisions = []
         if not self.ignore_collisions:

@@ -90,7 +90,7 @@ class OptimisedBeta:
                 best_score[take] = score[take]
                 chosen[take] = beta[take]
                 ok[take] = True
-                failed[take] = ""
+                failed[take] = None
                 for j in np.nonzero(take)[0]:
                     pairs[j] = []
         return replace(best, ok=ok, failed=failed, pairs=pairs, distances=None, distance_rows=None), chosen

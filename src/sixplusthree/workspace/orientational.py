@@ -207,9 +207,9 @@ class CounterpartEvaluator:
         sign = np.sign(m) if rays_sign is None else rays_sign
         singular = (np.abs(m) < COUNTERPART_THRESHOLD) | (np.sign(m) != sign)
         bad = singular & res.ok
-        failed = res.failed.astype(object)
+        failed = res.failed.copy()
         failed[bad] = "type_II"
-        return replace(res, ok=res.ok & ~singular, failed=failed.astype(str))
+        return replace(res, ok=res.ok & ~singular, failed=failed)
 
 
 # ----------------------------------------------------------------------------- workers
