@@ -7,7 +7,9 @@ together: what ``path check`` does per sample after the IK). Baseline in the sam
 sample at a time (``check_configuration`` and ``ActuatedDynamics.evaluate`` per sample) on a
 subset of samples.
 
-Usage: ``.venv/bin/python analysis/bench_path.py [--params prototype] [--repeat 3] [--baseline 400]``.
+Usage: ``.venv/bin/python analysis/bench_path.py [--params prototype] [--repeat 3] [--baseline 400]
+[--baseline-rev REV] [--json PATH]``; ``--baseline-rev`` also times the stages with the library of
+git revision REV in a subprocess of the same run (ratios printed).
 Prints a table and a JSON line with the load average; nothing is asserted.
 """
 
@@ -38,6 +40,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--baseline", type=int, default=400, help="samples of the one-at-a-time baseline")
     ap.add_argument("--rate-hz", type=float, default=2000.0)
+    ap.add_argument("--baseline-rev", default=None,
+                    help="git revision whose library runs the same stages in a subprocess of this run")
+    ap.add_argument("--json", default=None, help="also write the JSON line to this file")
     args = ap.parse_args()
 
     from sixplusthree.dynamics.exact import ActuatedDynamics
@@ -113,10 +118,34 @@ def main() -> None:
     print(f"{'baseline (1 by 1)':<20}{'':>10}{base_rate:>14,.0f}{1e6 / base_rate:>11.2f}"
           f"   engine {1e6 * b_engine:.1f} us + exact torque {1e6 * b_torque:.1f} us per sample")
     print(f"check_and_torques / baseline: {rate['check_and_torques'] / base_rate:.1f}x; load average {load[0]:.2f} {load[1]:.2f}")
-    print(json.dumps({"samples": n, "seconds": times, "samples_per_s": rate, "baseline_samples_per_s": base_rate,
-                      "baseline_us": {"engine": 1e6 * b_engine, "torque": 1e6 * b_torque},
-                      "ratio_check_vs_baseline": rate["check_and_torques"] / base_rate, "loadavg": load,
-                      "plan_s": t_plan}))
+    out = {"samples": n, "seconds": times, "samples_per_s": rate, "baseline_samples_per_s": base_rate,
+           "baseline_us": {"engine": 1e6 * b_engine, "torque": 1e6 * b_torque},
+           "ratio_check_vs_baseline": rate["check_and_torques"] / base_rate, "loadavg": load, "plan_s": t_plan}
+    if args.baseline_rev:
+        out["revision_baseline"] = rev = revision_baseline(args)
+        print(f"revision {args.baseline_rev} in the same run (load {rev['loadavg'][0]:.2f}):")
+        for k, v in rev["samples_per_s"].items():
+            print(f"{k:<20}{v:>14,.0f} samples/s   this checkout / it: {rate[k] / v:.2f}x")
+    print(json.dumps(out))
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2))
+
+
+def revision_baseline(args) -> dict:
+    """The stage timings of git revision ``args.baseline_rev`` (its library unpacked as
+    ``bench_workspace.baseline_source`` does), this script in a subprocess."""
+    import subprocess
+    import sys
+
+    from bench_workspace import baseline_source
+
+    with tempfile.TemporaryDirectory() as tmp:
+        src = baseline_source(args.baseline_rev, tmp)
+        out = Path(tmp) / "rev.json"
+        cmd = [sys.executable, __file__, "--params", args.params, "--repeat", str(args.repeat), "--baseline", "20",
+               "--rate-hz", str(args.rate_hz), "--json", str(out)]
+        subprocess.run(cmd, check=True, env={**os.environ, "PYTHONPATH": src}, stdout=subprocess.DEVNULL)
+        return json.loads(out.read_text())
 
 
 if __name__ == "__main__":
