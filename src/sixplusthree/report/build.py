@@ -163,6 +163,10 @@ def build_report(out: str | Path, options: ReportOptions | None = None, stages: 
             else:
                 how = f"FAILED in {rec['elapsed_s']:.1f} s: {rec['error']}"
             log(f"sixplusthree report: [{i:2d}/{len(stages)}] {st.key}: {how}")
+            if cache.last_error is not None:
+                log(f"sixplusthree report: [{i:2d}/{len(stages)}] {st.key}: not cached: {cache.last_error}; "
+                    "the report is complete, the next run recomputes this stage")
+                cache.last_error = None
             rec["files"], rec["mapping"], rec["study_md"] = [], {}, None
             if files is not None:
                 for rel in _files(files):
@@ -203,9 +207,9 @@ def build_report(out: str | Path, options: ReportOptions | None = None, stages: 
 def _controller_cycles_md(summary: dict) -> str:
     rows = []
     for name, rec in summary.get("control", {}).items():
-        c = (rec.get("summary") or {}).get("controller_cycle_us")
-        if rec.get("status") == "ok" and isinstance(c, dict):
-            rows.append(f"| {name} | {c.get('median', '-')} | {c.get('p99', '-')} |")
+        c = rec.get("summary") or {}
+        if rec.get("status") == "ok" and c.get("controller_cycle_median_s") is not None:
+            rows.append(f"| {name} | {1e6 * c['controller_cycle_median_s']:.0f} | {1e6 * c['controller_cycle_p99_s']:.0f} |")
     if not rows:
         return "Controller cycle: not computed (no control simulation ran)."
     return "\n".join(["Controller cycle of the control simulations (us; the paper's period is 500 us):", "",

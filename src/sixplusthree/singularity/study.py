@@ -191,8 +191,8 @@ def write_locus_study(result: LocusStudyResult, out: OutputSet) -> None:
 
 
 def _locus_report(s: dict, opts: LocusOptions) -> str:
-    lo, hi = s["free_box_deg"]
-    agree = "equal to" if s["agrees_with_paper_eq39"] else "different from"
+    lo, hi = np.degrees(s["free_box_rad"])
+    agree = "agrees with eq. (39)" if s["agrees_with_paper_eq39"] else "differs from eq. (39)"
     lines = [
         "## Set-two singularities in the space of the redundant angles (Fig. 7, eq. 39)",
         "",
@@ -203,15 +203,16 @@ def _locus_report(s: dict, opts: LocusOptions) -> str:
         "",
         "| quantity | ours | paper |",
         "|---|---|---|",
-        f"| largest symmetric free box (open) | ({lo:.6f}, {hi:.6f}) deg | (30, 150) deg, eq. (39): {agree} |",
+        f"| largest symmetric free box (open) | ({lo:.6f}, {hi:.6f}) deg: {agree} | (30, 150) deg |",
         f"| singular edges of the closed box | {len(s['closed_box_singular_edges'])} | mixed corners only |",
         f"| largest deviation of the locus between platform poses | "
         f"{s['pose_independence']['max_deviation_between_poses']:.1e} over {s['pose_independence']['n_poses']} poses "
         "| independent of the pose |",
     ]
-    if "largest_grid_box_deg" in s:
-        lines.append(f"| largest free box of {s['largest_grid_box_cell_deg']:g}-deg cells | "
-                     f"{s['largest_grid_box_deg']} deg ({len(s['largest_grid_box_ties_deg'])} tie(s)) | - |")
+    if "largest_grid_box_rad" in s:
+        box = "; ".join(f"beta_{i + 1} {a:.0f} to {b:.0f}" for i, (a, b) in enumerate(np.degrees(s["largest_grid_box_rad"])))
+        lines.append(f"| largest free box of {np.degrees(s['largest_grid_box_cell_rad']):g}-deg cells | "
+                     f"{box} deg ({len(s['largest_grid_box_ties_rad'])} tie(s)) | - |")
     lines += [
         "",
         "![set-two locus](locus.png)",
@@ -273,7 +274,7 @@ def compute_map_study(robot: Robot, options: MapOptions, progress: bool = False)
         if red is not None and red["measures"]:
             s["redundant_beta90_det_J_min"] = red["measures"]["platform.det_J"]["min"]
             s["redundant_beta90_det_J_max"] = red["measures"]["platform.det_J"]["max"]
-            s["redundant_beta90_min_measure"] = red["minimum"]["value"]
+            s["redundant_beta90_min_measure"] = red["minimum"]["measure"]
         summary["nonredundant"] = s
         secs = maps.torsion_sections(scan.axes["torsion_rad"])
         files += ["nonredundant_orientation.csv", "nonredundant_orientation.png"]
@@ -317,7 +318,7 @@ def _map_report(s: dict, opts: MapOptions) -> str:
     ]
     for name, m in s["maps"].items():
         mn = m["minimum"]
-        txt = "-" if mn is None else f"{mn['value']:.4f} ({mn['type']})"
+        txt = "-" if mn is None else f"{mn['measure']:.4f} ({mn['type']})"
         lines.append(f"| {name} | {m['n_reachable']}/{m['n_points']} | {txt} | {m['n_singular']} |")
     lines += ["", "The paper: the redundant robot has no singularity in its workspace at a suitable beta (Sec. VII); "
               "ours: the singular-point counts above.", ""]
