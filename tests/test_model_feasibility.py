@@ -177,3 +177,36 @@ def test_limits_report_collision_block_is_all_pairs_coal(robot_proto):
         assert rep["collisions"] == hits
         seen_hit |= bool(hits)
     assert seen_hit
+
+
+def test_compiled_legs_and_segments_follow_a_calibrated_geometry(tmp_path):
+    """With per-leg corrections (a perturbed prototype), the compiled leg kernel equals the
+    numpy leg state and the compiled cylinders' verdicts equal the numpy route's, on 300
+    configurations: the kernels read the calibrated per-leg geometry and URDF."""
+    from sixplusthree.calibration import sets
+    from sixplusthree.model import capsules
+    from sixplusthree.model.loading import load_robot
+    from sixplusthree.parameters import load_parameters
+
+    if not capsules.HAVE_NUMBA:
+        pytest.skip("numba not installed: the numpy route is the only one")
+    base = load_parameters("prototype")
+    path = tmp_path / "built_robot.yaml"
+    path.write_text(sets.parameter_text(base, sets.random_deviation(np.random.default_rng(7)), "built_robot", "a perturbed prototype",
+                                        "test: random perturbation"))
+    robot = load_robot(path)
+    ch = FeasibilityChecker(robot)
+    rng = np.random.default_rng(31)
+    q = np.tile(reference_configuration(robot), (300, 1))
+    legs = np.array([robot.joint_q_index(f"leg{i}_{j}") for i in (1, 2, 3) for j in ("theta1", "theta2", "elbow", "theta3", "knee")])
+    q[:, legs] += rng.normal(0.0, 0.3, (300, legs.size))
+    p, beta, fast = ch.configuration_legs(q)
+    ch.compiled = False
+    _, _, ref = ch.configuration_legs(q)
+    ch.compiled = True
+    for f in ("axis_distance", "rho", "s2_s7", "spherical", "normal", "link2", "link3"):
+        np.testing.assert_allclose(getattr(fast, f), getattr(ref, f), rtol=0, atol=1e-12)
+    a = ch.check_configurations(q)
+    ch.compiled = ch.collisions.compiled = False
+    b = ch.check_configurations(q)
+    assert np.array_equal(a.ok, b.ok) and list(a.failed) == list(b.failed) and 0 < a.ok.sum() < 300

@@ -147,10 +147,15 @@ class FeasibilityChecker:
                       for i in range(3)], dtype=np.int64),
             np.asarray(robot.redundant_q, dtype=np.int64),
             *(np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (3, 3))) for v in (g.F, g.e1, g.e2_0, g.u_0, g.d)),
-            per_leg(g.phi), per_leg(g.l2), per_leg(g.l3), per_leg(g.l7), per_leg(g.l4),
+            per_leg(g.phi), *(per_leg(v) for v in self._lengths("l2", "l3", "l7", "l4")),
         )
 
     # -------------------------------------------------------------------- leg limits
+    def _lengths(self, *names: str) -> list[np.ndarray]:
+        """Per-leg link lengths (3,) m (the geometry's calibrated ``legs``, else its dimensions)."""
+        legs = getattr(self.geometry, "legs", None)
+        return [np.broadcast_to(np.asarray(getattr(legs if legs is not None else self.geometry, k), dtype=float), (3,)) for k in names]
+
     def leg_state(self, p, Q, beta, joints: dict[str, np.ndarray], ik_ok: np.ndarray) -> LegState:
         """Leg limit quantities from the leg joint angles (N, 3) of :mod:`sixplusthree.kinematics`."""
         g = self.geometry
@@ -159,6 +164,7 @@ class FeasibilityChecker:
         D, _, _ = g.platform_points(p, Q, beta)
         s2 = E - F
         s7 = pts["G"] - E
+        l2, l3 = self._lengths("l2", "l3")
         return LegState(
             axis_distance=g.axis_distance(S),
             rho=np.linalg.norm(S - F, axis=-1),
@@ -166,8 +172,8 @@ class FeasibilityChecker:
             spherical=_angle(S - E, D - S),
             ik_ok=ik_ok,
             normal=pts["e2"],
-            link2=s2 / g.l2,
-            link3=(S - E) / g.l3,
+            link2=s2 / l2[:, None],  # per leg: unit vectors with calibrated lengths too
+            link3=(S - E) / l3[:, None],
         )
 
     def _leg_margins(self, legs: LegState) -> dict[str, np.ndarray]:
