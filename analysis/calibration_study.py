@@ -35,8 +35,7 @@ def main() -> None:
     robot = load_robot("prototype")
     params = robot.params
     lims = params.redundancy.beta_limits
-    dev = sets.random_deviation(np.random.default_rng(0))
-    dev[[sets.names().index(n) for n in MO.FRAME_FIXED]] = 0.0
+    dev = MO.random_truth(np.random.default_rng(0))
     truth = RobotGeometry.from_parameters(sets.with_per_leg(params, dev))
     setup = M.simulated_setup(np.random.default_rng(1000))
     held_P = poses.random_feasible(robot, args.held_out, np.random.default_rng(99))

@@ -146,3 +146,19 @@ def test_noisy_planned_poses_calibrate_to_tens_of_micrometres(cli, tmp_path):
     assert out["planned"]["position_error_rms_m"] <= 0.05e-3
     assert out["planned"]["orientation_error_rms_rad"] <= np.deg2rad(0.01)
     assert out["planned"]["position_error_rms_m"] < out["random"]["position_error_rms_m"]
+
+
+def test_the_api_checks_as_the_command_line(cli, robot_proto, tmp_path):
+    """simulated_calibration refuses what `calibrate simulate` refuses, with the same line."""
+    import sixplusthree as s3
+    from sixplusthree.errors import InputError
+
+    for kwargs, flags, words in (({"noise_mm": 20.0}, ["--noise-mm", "20"], "--noise-mm 20: allowed [0, 10] mm"),
+                                 ({"noise_deg": -1.0}, ["--noise-deg", "-1"], "--noise-deg -1: allowed [0, 5] deg")):
+        with pytest.raises(InputError) as e:
+            s3.simulated_calibration(robot_proto, n_poses=4, **kwargs)
+        assert str(e.value) == words
+        code, _, err = cli("calibrate", "simulate", "--poses", "4", *flags, "--out", str(tmp_path / "x"))
+        assert code == 2 and words in err and not (tmp_path / "x").exists()
+    with pytest.raises(InputError, match="--poses 2: allowed a whole number of poses from 4 to 5000"):
+        s3.simulated_calibration(robot_proto, n_poses=2)

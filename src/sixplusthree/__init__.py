@@ -16,7 +16,8 @@ The one-pose functions (:mod:`sixplusthree.api`) check their input as the comman
 The analyses: ``FeasibilityChecker`` (many poses), ``ActuatedDynamics`` and
 ``reflected_inertia`` (model/data style), ``translational_workspace`` /
 ``orientational_workspace``, ``PinocchioPlant`` with ``PositionController`` /
-``CollaborativeController``, and ``run_study`` for any study of the subpackages
+``CollaborativeController``, ``calibrate_kinematics`` / ``kinematic_errors`` /
+``simulated_calibration`` (kinematic calibration), and ``run_study`` for any study of the subpackages
 (``workspace``, ``singularity``, ``dynamics``, ``control``, ``export``, ``sweep``, ``view``,
 ``report``). Errors: one module, :mod:`sixplusthree.errors`.
 """
@@ -82,6 +83,10 @@ _API = {
     "CollaborativeController": "sixplusthree.control.controllers",
     "ControllerOptions": "sixplusthree.control.controllers",
     "run_study": "sixplusthree.study",
+    # kinematic calibration (per-leg geometry and encoder zeros from measured poses)
+    "simulated_calibration": "sixplusthree.api",
+    "calibrate_kinematics": "sixplusthree.api",
+    "kinematic_errors": "sixplusthree.api",
     # errors (one module)
     "SixPlusThreeError": "sixplusthree.errors",
     "InputError": "sixplusthree.errors",

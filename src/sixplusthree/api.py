@@ -276,3 +276,89 @@ def orientational_workspace(robot: Robot, options=None, progress: bool = False):
     opts = OrientationalOptions() if options is None else options
     opts.validate()
     return compute(robot, opts, progress=progress)
+
+
+def simulated_calibration(robot: Robot, n_poses: int = 20, seed: int = 0, noise_mm: float = 0.02,
+                          noise_deg: float = 0.005, orientation: bool = True, quantise: bool = True):
+    """A kinematic-calibration test case, as ``sixplusthree calibrate simulate``: a perturbed
+    "true" robot (about +-1 mm on positions and lengths, +-0.5 deg on axes, +-2 deg on encoder
+    zeros) and its measurements at ``n_poses`` random feasible poses: the nine encoder readings
+    (rad, quantised at the set's counts per turn unless ``quantise`` is False), a marker point in
+    the tracker frame (m, Gaussian noise ``noise_mm`` mm per axis) and, with ``orientation``, the
+    platform orientation (noise ``noise_deg`` deg per axis). Returns ``(truth, measurements)``:
+    a :class:`~sixplusthree.parameters.RobotParameters` with the true ``per_leg`` section and a
+    :class:`~sixplusthree.calibration.measurements.Measurements`. The flags' bounds apply
+    (noise 0-10 mm and 0-5 deg, 4 to 5000 poses).
+
+    Example (noise-free, four poses; the true robot's F_2 sits a fraction of a mm off nominal):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> truth, meas = s3.simulated_calibration(robot, n_poses=4, noise_mm=0, noise_deg=0)
+    >>> len(meas), meas.readings.shape, abs(truth.per_leg.F_offset[1][0]) < 1e-3
+    (4, (4, 9), True)
+    """
+    from .calibration import measurements as M
+    from .calibration import poses, sets
+    from .calibration.model import random_truth
+    from .geometry import RobotGeometry
+
+    M.check_simulation_inputs(noise_mm, noise_deg, n_poses)
+    params = robot.params
+    dev = random_truth(np.random.default_rng(seed))
+    truth = sets.with_per_leg(params, dev)
+    rng = np.random.default_rng(seed + 1)
+    setup = M.simulated_setup(np.random.default_rng(seed + 1000))
+    P = poses.random_feasible(robot, int(n_poses), rng)
+    counts = params.motor.encoder_counts if quantise else 0
+    meas = M.simulate(RobotGeometry.from_parameters(truth), setup, P.p, P.Q, P.beta, counts, rng,
+                      noise_mm * 1e-3, np.deg2rad(noise_deg), orientation=orientation)
+    return truth, meas
+
+
+def calibrate_kinematics(robot: Robot, measurements, progress: bool = False):
+    """Kinematic calibration from measured poses (``sixplusthree calibrate identify``): the
+    per-leg geometry and encoder zeros of ``robot``'s set, the tracker frame and the marker
+    offset, by Levenberg-Marquardt on the legs' IK residuals, the unidentifiable entries named
+    and held at nominal. ``measurements``: a measurement CSV path (``calibrate simulate``'s
+    format, checked as the command checks it) or a
+    :class:`~sixplusthree.calibration.measurements.Measurements`. Returns the
+    :class:`~sixplusthree.calibration.identify.IdentifyResult`: ``summary()`` (SI keys:
+    ``position_error_rms_after_m``, ``unidentifiable_parameters``, ...) and ``deviation`` (the
+    per-leg deviations, SI); ``s3.run_study(IDENTIFY, ...)`` also writes ``calibrated.yaml``.
+
+    Example (noise-free measurements of eight poses: the marker error drops from millimetres to
+    below a micrometre):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> _, meas = s3.simulated_calibration(robot, n_poses=8, noise_mm=0, noise_deg=0, quantise=False)
+    >>> s = s3.calibrate_kinematics(robot, meas).summary()
+    >>> s["position_error_rms_before_m"] > 1e-3, s["position_error_rms_after_m"] < 1e-6
+    (True, True)
+    """
+    from .calibration.identify import IdentifyOptions, compute
+    from .calibration.measurements import Measurements, read_measurements
+
+    meas = measurements if isinstance(measurements, Measurements) else read_measurements(measurements)
+    opts = IdentifyOptions(meas)
+    opts.validate()
+    return compute(robot, opts, progress=progress)
+
+
+def kinematic_errors(robot: Robot, measurements) -> dict[str, float]:
+    """The errors of ``robot``'s parameter set on measured poses (``sixplusthree calibrate
+    evaluate``): the forward kinematics of the readings, the tracker frame and marker fitted, then
+    ``position_error_rms_m``, ``position_error_max_m`` and (with orientations)
+    ``orientation_error_rms_rad``, SI. ``measurements`` as in :func:`calibrate_kinematics`.
+
+    Example (the nominal robot on a perturbed one's poses: millimetres off):
+
+    >>> robot = s3.load_robot("prototype")
+    >>> _, meas = s3.simulated_calibration(robot, n_poses=6, noise_mm=0, noise_deg=0)
+    >>> s3.kinematic_errors(robot, meas)["position_error_rms_m"] > 1e-3
+    True
+    """
+    from .calibration.evaluate import evaluate
+    from .calibration.measurements import Measurements, read_measurements
+
+    meas = measurements if isinstance(measurements, Measurements) else read_measurements(measurements)
+    return evaluate(robot.geometry, meas, beta_limits=robot.params.redundancy.beta_limits).summary()

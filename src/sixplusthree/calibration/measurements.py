@@ -29,6 +29,23 @@ POSITION_COLUMNS = ("x_m", "y_m", "z_m")
 QUATERNION_COLUMNS = ("qx", "qy", "qz", "qw")
 MIN_POSES = 4  # a pose adds at least 3 equations; fewer cannot register the measurement frame
 MAX_BYTES = 64 << 20
+MAX_POSES = 5000  # simulated poses (calibrate simulate --poses)
+
+
+def check_simulation_inputs(noise_mm: float, noise_deg: float, n_poses: int | None = None) -> None:
+    """The bounds of ``calibrate simulate`` (and :func:`sixplusthree.api.simulated_calibration`):
+    noise 0-10 mm and 0-5 deg, finite, and MIN_POSES to MAX_POSES poses; an InputError naming the
+    flag, in its unit, otherwise."""
+    from ..validation import finite
+
+    finite("--noise-mm", [noise_mm])
+    finite("--noise-deg", [noise_deg])
+    if not 0.0 <= noise_mm <= 10.0:
+        raise InputError(f"--noise-mm {noise_mm:g}: allowed [0, 10] mm")
+    if not 0.0 <= noise_deg <= 5.0:
+        raise InputError(f"--noise-deg {noise_deg:g}: allowed [0, 5] deg")
+    if n_poses is not None and not (isinstance(n_poses, (int, np.integer)) and MIN_POSES <= n_poses <= MAX_POSES):
+        raise InputError(f"--poses {n_poses!r}: allowed a whole number of poses from {MIN_POSES} to {MAX_POSES}")
 
 SETUP_NAMES = ("frame.t.x", "frame.t.y", "frame.t.z", "frame.r.x", "frame.r.y", "frame.r.z",
                "marker.x", "marker.y", "marker.z", "marker.r.x", "marker.r.y", "marker.r.z")

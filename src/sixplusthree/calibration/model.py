@@ -36,6 +36,16 @@ FRAME_FIXED = ("leg1.F_offset.x", "leg1.F_offset.y", "leg1.F_offset.z", "leg2.F_
 UNREACHABLE_RESIDUAL = 1.0  # rad, the residual of a leg the IK cannot close (keeps the solver finite)
 
 
+def random_truth(rng: np.random.Generator) -> np.ndarray:
+    """A simulated "built robot": :func:`sets.random_deviation` (about +-1 mm, +-0.5 deg on axes,
+    +-2 deg on encoder zeros) with the frame-defining entries (:data:`FRAME_FIXED`) at zero, the
+    deviation vector (sets.SIZE,) SI that ``calibrate simulate`` draws."""
+    dev = sets.random_deviation(rng)
+    names = sets.names()
+    dev[[names.index(n) for n in FRAME_FIXED]] = 0.0
+    return dev
+
+
 def typical_scale(names: list[str]) -> np.ndarray:
     """The size of a typical error of each named parameter (m or rad): 1 mm, 0.01 rad."""
     out = []

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import add_params_argument, bounded_int, finite
+from .common import add_params_argument, bounded_int
 
 
 def register(sub) -> None:
@@ -19,7 +19,7 @@ def register(sub) -> None:
     ps = p.add_subparsers(dest="calibrate_command", required=True, parser_class=type(p))
     s = ps.add_parser("simulate", help="measurements of a perturbed true robot (truth.yaml, measurements.csv)")
     add_params_argument(s)
-    s.add_argument("--poses", type=bounded_int(4, 5000), metavar="N", help="number of random feasible poses")
+    s.add_argument("--poses", type=bounded_int(4, 5000), metavar="N", help="number of random feasible poses")  # measurements.MIN_POSES, MAX_POSES
     s.add_argument("--poses-file", metavar="FILE", help="poses.csv of 'calibrate plan' instead of random poses")
     s.add_argument("--perturb-seed", type=int, default=0, metavar="S", help="seed of the true robot (default 0)")
     s.add_argument("--truth", metavar="FILE", help="a true parameter set (YAML) instead of a random perturbation")
@@ -81,12 +81,7 @@ def run_simulate(args) -> int:
     from ..model.loading import load_robot
     from ..parameters import load_parameters
 
-    finite("--noise-mm", [args.noise_mm])
-    finite("--noise-deg", [args.noise_deg])
-    if not 0.0 <= args.noise_mm <= 10.0:
-        raise InputError(f"--noise-mm {args.noise_mm:g}: allowed [0, 10] mm")
-    if not 0.0 <= args.noise_deg <= 5.0:
-        raise InputError(f"--noise-deg {args.noise_deg:g}: allowed [0, 5] deg")
+    M.check_simulation_inputs(args.noise_mm, args.noise_deg, args.poses)
     if (args.poses is None) == (args.poses_file is None):
         raise InputError("give --poses N (random feasible poses) or --poses-file FILE (of 'calibrate plan'), one of them")
     planned = poses.read_poses(args.poses_file) if args.poses_file else None
@@ -95,9 +90,7 @@ def run_simulate(args) -> int:
         if args.truth:
             _, dev = _truth_deviation(args.truth, params)
         else:
-            dev = sets.random_deviation(np.random.default_rng(args.perturb_seed))
-            names = sets.names()
-            dev[[names.index(n) for n in MO.FRAME_FIXED]] = 0.0  # the frames are defined by these
+            dev = MO.random_truth(np.random.default_rng(args.perturb_seed))
         truth = RobotGeometry.from_parameters(sets.with_per_leg(params, dev))
         rng = np.random.default_rng(args.pose_seed)
         setup = M.simulated_setup(np.random.default_rng(args.perturb_seed + 1000))
