@@ -39,11 +39,11 @@ def test_noise_free_recovery(noise_free):
     """Every base parameter to 1e-6 relative (relative to max(|beta_i|, 1e-3 max |beta|): many
     base parameters are exactly zero by symmetry); torque residual below 1e-9 N m."""
     r, R, B, log, truth = noise_free
-    est = estimate(r, log, B, EstimateOptions(cutoff_hz=100.0, regression_rate_hz=100.0), R)
+    est = estimate(r, log, B, EstimateOptions(differentiation_cutoff_hz=100.0, zero_order_hold=False), R)
     scale = np.maximum(np.abs(truth), 1e-3 * np.abs(truth).max())
     assert np.max(np.abs(est.beta - truth) / scale) < 1e-6
     assert est.residual_rms_nm.max() < 1e-9
-    assert est.samples == 350 and np.isfinite(est.condition_number)
+    assert est.samples == 300 and np.isfinite(est.condition_number)
     assert len(est.names) == B.rank == len(est.std)
 
 

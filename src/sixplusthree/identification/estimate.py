@@ -1,28 +1,35 @@
 """Estimation of the base parameters and the friction from a log (paper Sec. X-B: on this
 direct-drive robot the motor currents measure the joint torques).
 
-1. Zero-phase filtering: a Butterworth low-pass of ``filter_order`` (4) at ``cutoff_hz``
-   (15 Hz by default, three times the planned excitation's 5 Hz bandwidth: gain error
-   (f / f_c)^8 = 1.5e-4 at 5 Hz; the encoder quantisation, differentiated twice, grows as about
-   f_c^2.5, so the cut-off is a trade-off: on a simulated log of a slower 1 Hz excitation the
-   torque residual was 0.9 mN m at 5 Hz and 12 mN m at 20 Hz) run forwards and backwards (``scipy.signal.butter`` + ``filtfilt``), on the encoder
-   angles and, with the same filter, on the measured torques (parallel filtering: both sides of
-   tau = Y beta see the same delay-free filter; the friction columns of the regressor, whose
-   Coulomb sign is a near step, are filtered alike at the full rate).
-2. Differentiation of the filtered angles by eighth-order central differences (error about
-   (w h)^8 / 630 of a harmonic w at step h), twice for theta''.
-3. ``trim_s`` at both ends dropped (the filter's start-up), then decimation to about
-   ``regression_rate_hz`` (200 Hz, below the filter's Nyquist band: the filter is the
-   anti-aliasing filter), each kept sample assembled from its encoder angles (Newton on the
-   passive joints, warm-started from the previous kept sample).
-4. Least squares on the base parameters and the friction, W_b beta = tau (W_b of
-   :class:`~.base.BaseParameters`); weighted (the default): ordinary least squares first, then
-   every motor's rows divided by that motor's residual standard deviation sigma_k and solved
-   again. Standard deviations from (W_b^T Omega W_b)^-1, Omega = diag(1 / sigma_k^2).
+1. Torque alignment: a drive applies the torque of sample k from t_k to t_k+1 (zero-order
+   hold, as ``identify simulate`` writes it), so the torque acting at t_k is the mean of
+   samples k-1 and k (``zero_order_hold``; off for a log whose torque is sampled at t_k).
+2. Differentiation filter F1: a zero-phase Butterworth low-pass of ``filter_order`` (4) at
+   ``differentiation_cutoff_hz`` (40 Hz) run forwards and backwards (``scipy.signal.butter`` +
+   ``filtfilt``) on the encoder angles and on the torques; theta', theta'' of the filtered
+   angles by eighth-order central differences (error about (w h)^8 / 630 of a harmonic w at
+   step h). F1 passes the motion's content (the excitation's 5 Hz and the torque's harmonics)
+   unchanged; it only makes the differences of quantised angles finite.
+3. The regressor W (base columns and friction) is built at ``regressor_rate_hz`` (400 Hz) from
+   the F1 signals (the Coulomb columns tanh(theta' / eps) at the log's rate, then through F1 as
+   the torques, since that sign is the one sharp nonlinearity), each sample assembled from its encoder angles (Newton on the passive joints,
+   warm-started from the previous sample), ``trim_s`` dropped at both ends (F1's start-up).
+4. Parallel filter F2: every column of W and the F1 torques at the same samples go through the
+   same zero-phase low-pass at ``cutoff_hz`` (15 Hz), then ``trim_s`` is dropped again (F2's
+   start-up) and both are decimated to ``regression_rate_hz`` (100 Hz). Because F2 is linear
+   and tau = W beta is linear in beta, the filtered torques equal the filtered regressor times
+   beta, so F2 removes the current noise and the twice-differentiated quantisation (which grows
+   as about f^2.5: filtering the angles alone at 15 Hz biased the estimate, filtering them at
+   40 Hz left too much noise) without biasing the fit.
+5. Least squares on the base parameters and the friction, W beta = tau; weighted (the
+   default): ordinary least squares first, then every motor's rows divided by that motor's
+   residual standard deviation sigma_k and solved again. Standard deviations from
+   (W^T Omega W)^-1 chi^2, Omega = diag(1 / sigma_k^2) (the decimated rows are close to
+   independent: F2's correlation time is about 1 / (2 cutoff), 33 ms, against 10 ms between
+   rows), times :func:`correlation_factor` of the residuals, which accounts for that.
 
-Physical consistency (positive masses, positive definite inertias) is not enforced: the base
-parameters are combinations of the bodies' parameters, and the estimate is unconstrained least
-squares. ``condition_number`` is that of W_b with unit-norm columns.
+Physical consistency is handled where the estimate becomes a parameter set
+(:mod:`.consistent`), not here. ``condition_number`` is that of W with unit-norm columns.
 """
 
 from __future__ import annotations
@@ -48,11 +55,14 @@ if TYPE_CHECKING:
 class EstimateOptions:
     """Options of :func:`estimate` (see the module doc)."""
 
-    cutoff_hz: float = 15.0
+    cutoff_hz: float = 15.0  # F2, the parallel filter of W and tau, Hz
+    differentiation_cutoff_hz: float = 40.0  # F1, the filter of the angles and torques, Hz
     filter_order: int = 4
-    regression_rate_hz: float = 200.0
+    regressor_rate_hz: float = 400.0  # where W is built before F2
+    regression_rate_hz: float = 100.0  # rows per second after F2
     trim_s: float = 0.25
     weighted: bool = True
+    zero_order_hold: bool = True
     coulomb_smoothing: float = COULOMB_SMOOTHING  # rad/s
     mounting: str = "upright"
 
@@ -65,6 +75,13 @@ class EstimateOptions:
             raise InputError(f"--filter-order {self.filter_order}: must be an integer from 1 to 8")
         if not (np.isfinite(self.regression_rate_hz) and self.regression_rate_hz > 0):
             raise InputError(f"--regression-rate-hz {self.regression_rate_hz}: must be a finite value > 0 Hz")
+        if not (np.isfinite(self.differentiation_cutoff_hz) and self.differentiation_cutoff_hz >= self.cutoff_hz):
+            raise InputError(f"--differentiation-cutoff-hz {self.differentiation_cutoff_hz}: must be a finite value "
+                             f">= --cutoff-hz ({self.cutoff_hz:g} Hz)")
+        if not (np.isfinite(self.regressor_rate_hz) and self.regressor_rate_hz > 2 * self.cutoff_hz
+                and self.regressor_rate_hz >= self.regression_rate_hz):
+            raise InputError(f"--regressor-rate-hz {self.regressor_rate_hz}: must be above twice --cutoff-hz "
+                             f"({2 * self.cutoff_hz:g} Hz) and at least --regression-rate-hz")
         if not (np.isfinite(self.trim_s) and self.trim_s >= 0):
             raise InputError(f"--trim-s {self.trim_s}: must be a finite value >= 0 s")
         if not (np.isfinite(self.coulomb_smoothing) and self.coulomb_smoothing > 0):
@@ -89,33 +106,50 @@ def central_difference(x: np.ndarray, h: float) -> np.ndarray:
     return d
 
 
-def low_pass(x: np.ndarray, fs_hz: float, cutoff_hz: float, order: int) -> np.ndarray:
-    """Zero-phase Butterworth low-pass along axis 0 (filtfilt, odd padding)."""
+def low_pass(x: np.ndarray, fs_hz: float, cutoff_hz: float, order: int, flag: str = "--cutoff-hz") -> np.ndarray:
+    """Zero-phase Butterworth low-pass along axis 0 (filtfilt, odd padding); ``flag`` names the
+    cut-off in the error when it is not below half the sampling rate ``fs_hz``."""
     if not cutoff_hz < 0.5 * fs_hz:
-        raise InputError(f"--cutoff-hz {cutoff_hz:g}: must be below half the log's sampling rate ({0.5 * fs_hz:g} Hz)")
+        raise InputError(f"{flag} {cutoff_hz:g}: must be below half the sampling rate ({0.5 * fs_hz:g} Hz)")
     b, a = scipy.signal.butter(order, cutoff_hz, fs=fs_hz)
     return scipy.signal.filtfilt(b, a, x, axis=0)
 
 
+def aligned_torques(log: MotorLog, options: EstimateOptions) -> np.ndarray:
+    """The torques (N, 9) N m acting at the log's sample times (step 1 of the module doc)."""
+    tau = np.asarray(log.tau, dtype=float)
+    if not options.zero_order_hold:
+        return tau
+    out = tau.copy()
+    out[1:] = 0.5 * (tau[1:] + tau[:-1])
+    return out
+
+
 def filter_and_differentiate(log: MotorLog, options: EstimateOptions):
-    """(theta, theta', theta'', tau) (N, 9) each: filtered angles and their derivatives, filtered
-    torques, at every sample of the log."""
+    """(theta, theta', theta'', tau) (N, 9) each: the F1-filtered angles and their derivatives,
+    the aligned F1-filtered torques, at every sample of the log (steps 1-2)."""
     h = log.dt
     fs = 1.0 / h
-    th = low_pass(log.theta, fs, options.cutoff_hz, options.filter_order)
-    tau = low_pass(log.tau, fs, options.cutoff_hz, options.filter_order)
+    th = low_pass(log.theta, fs, options.differentiation_cutoff_hz, options.filter_order, "--differentiation-cutoff-hz")
+    tau = low_pass(aligned_torques(log, options), fs, options.differentiation_cutoff_hz, options.filter_order,
+                   "--differentiation-cutoff-hz")
     td = central_difference(th, h)
     tdd = central_difference(td, h)
     return th, td, tdd, tau
 
 
+def _trimmed(t: np.ndarray, trim_s: float, step: int) -> np.ndarray:
+    keep = (t >= t[0] + trim_s) & (t <= t[-1] - trim_s)
+    return np.flatnonzero(keep)[::step]
+
+
 def regression_samples(log: MotorLog, options: EstimateOptions) -> np.ndarray:
-    """Indices of the samples the regression uses: trimmed ends, decimated."""
-    step = max(1, int(round(1.0 / (log.dt * options.regression_rate_hz))))
-    keep = (log.t >= log.t[0] + options.trim_s) & (log.t <= log.t[-1] - options.trim_s)
-    idx = np.flatnonzero(keep)[::step]
-    if len(idx) < 20:
-        raise InputError(f"the log keeps {len(idx)} samples after trimming {options.trim_s:g} s at each end; need a longer log")
+    """Indices into the log of the samples where W is built (trimmed, at the regressor rate)."""
+    step = max(1, int(round(1.0 / (log.dt * options.regressor_rate_hz))))
+    idx = _trimmed(log.t, options.trim_s, step)
+    if len(idx) * log.dt * step < 2 * options.trim_s + 20.0 / options.regression_rate_hz:
+        raise InputError(f"the log is {log.t[-1] - log.t[0]:.3g} s long; after trimming {options.trim_s:g} s at each end twice "
+                         f"(--trim-s) it keeps too few samples; need a longer log")
     return idx
 
 
@@ -131,24 +165,32 @@ class RegressionData:
 
 def regression_data(robot: Robot, log: MotorLog, base: BaseParameters, options: EstimateOptions,
                     regressor: ClosedLoopRegressor | None = None, q0: np.ndarray | None = None) -> RegressionData:
-    """Filter, differentiate, trim, decimate, assemble and stack (steps 1-3 of the module doc)."""
+    """Align, filter (F1), differentiate, build W, filter W and tau alike (F2), trim and decimate
+    (steps 1-4 of the module doc)."""
     R = regressor or ClosedLoopRegressor(robot, options.mounting, options.coulomb_smoothing)
     th, td, tdd, tau = filter_and_differentiate(log, options)
     idx = regression_samples(log, options)
     qs = assemble_along(robot, th[idx], q0)
-    W = base.reduce(R.stack(qs, td[idx], tdd[idx]))
-    # the friction columns at the full rate through the torques' filter: the Coulomb sign is a
-    # near step the filter spreads in the torques, so it must be spread alike in the regressor
+    n1, r = len(idx), base.rank
+    W1 = base.reduce(R.stack(qs, td[idx], tdd[idx])).reshape(n1, 9, r)
+    # the Coulomb sign is the one nonlinear function of the speed that turns sharply: built at
+    # the log's rate and passed through F1 as the torques were, not sampled from F1's speeds
     fs = 1.0 / log.dt
+    sign = low_pass(np.tanh(td / R.eps), fs, options.differentiation_cutoff_hz, options.filter_order)[idx]
     L = R.layout
-    for cols, f in ((L.coulomb, np.tanh(td / R.eps)), (L.viscous, td)):
-        ff = low_pass(f, fs, options.cutoff_hz, options.filter_order)[idx]
-        for k, j in enumerate(range(cols.start, cols.stop)):
-            pos = int(np.searchsorted(base.independent, j))
-            if pos >= len(base.independent) or base.independent[pos] != j:
-                raise ValueError(f"internal error: friction column {L.names()[j]} is not a base parameter")
-            W[k::9, pos] = ff[:, k]
-    return RegressionData(W, tau[idx], log.t[idx], qs)
+    for k, j in enumerate(range(L.coulomb.start, L.coulomb.stop)):
+        pos = int(np.searchsorted(base.independent, j))
+        if pos >= len(base.independent) or base.independent[pos] != j:
+            raise ValueError(f"internal error: friction column {L.names()[j]} is not a base parameter")
+        W1[:, k, pos] = sign[:, k]
+    fs1 = 1.0 / (log.dt * (idx[1] - idx[0]))
+    W2 = low_pass(W1, fs1, options.cutoff_hz, options.filter_order)
+    tau2 = low_pass(tau[idx], fs1, options.cutoff_hz, options.filter_order)
+    t1 = log.t[idx]
+    keep = _trimmed(t1, options.trim_s, max(1, int(round(fs1 / options.regression_rate_hz))))
+    if len(keep) < 20:
+        raise InputError(f"the log keeps {len(keep)} samples after trimming {options.trim_s:g} s at each end twice; need a longer log")
+    return RegressionData(W2[keep].reshape(-1, r), tau2[keep], t1[keep], qs[keep])
 
 
 @dataclass
@@ -191,9 +233,27 @@ def solve(data: RegressionData, names: list[str], weighted: bool = True) -> Esti
     rows_dof = max(1, 9 * n - W.shape[1])
     chi2 = float(np.sum((r.reshape(-1) * w) ** 2) / rows_dof)  # about 1 when sigma is right
     Ws = Ww / s
-    cov = np.linalg.pinv(Ws.T @ Ws) / np.outer(s, s) * chi2
+    cov = np.linalg.pinv(Ws.T @ Ws) / np.outer(s, s) * chi2 * correlation_factor(r)
     std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     return Estimate(names, x, std, sigma, np.sqrt(np.mean(r**2, axis=0)), cond, n, time.perf_counter() - t0)
+
+
+def correlation_factor(r: np.ndarray, max_lag: int = 20) -> float:
+    """1 + 2 sum_k rho_k (>= 1): the variance inflation of a mean of correlated residuals
+    r (n, 9), rho_k their autocorrelation at lag k averaged over the motors, summed until it
+    first drops below zero (at most ``max_lag`` rows). The filtered rows are not independent
+    (step 5 of the module doc); this factor turns the least-squares covariance into an honest one."""
+    r = r - r.mean(axis=0)
+    var = np.sum(r * r, axis=0)
+    if not np.all(var > 0):
+        return 1.0
+    total = 0.0
+    for k in range(1, min(max_lag, len(r) - 1) + 1):
+        rho = float(np.mean(np.sum(r[k:] * r[:-k], axis=0) / var))
+        if rho <= 0:
+            break
+        total += rho
+    return 1.0 + 2.0 * total
 
 
 def estimate(robot: Robot, log: MotorLog, base: BaseParameters, options: EstimateOptions | None = None,

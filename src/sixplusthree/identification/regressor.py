@@ -12,8 +12,10 @@ vanish through G^T), the motor torques are
 with J_r the rotor inertia of each motor (``model.armature`` of its joint; on a motor joint
 (G^T diag(armature) a)_k = J_r,k theta''_k because G[actuated] = I and the bias acceleration has
 no actuated part), F_c the Coulomb and F_v the viscous friction of each motor, and a smooth sign
-tanh(theta' / eps), eps = :data:`COULOMB_SMOOTHING` rad/s by default (the simulator's
-``Friction.smoothing``).
+tanh(theta' / eps), eps = :data:`COULOMB_SMOOTHING` rad/s by default (0.1 rad/s: the
+simulated truth uses the same smoothing; with a sharper sign, 1e-3 rad/s, the friction's slope
+F_c / eps = 100 N m s/rad makes the 0.5 ms Runge-Kutta step of the simulator unstable near
+zero speed, the motor velocity chatters through zero and no smooth model fits those samples).
 
 ``pin.computeJointTorqueRegressor`` refuses the prototype's mimic joints (the gripper jaws) and
 leaves out ``model.armature`` (so does ``jointBodyRegressor``), so Y is built body by body: after
@@ -40,8 +42,8 @@ if TYPE_CHECKING:
 
 #: names of the ten dynamic parameters of a body, Pinocchio's order (kg, kg m, kg m^2)
 INERTIAL_NAMES = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
-#: default smoothing velocity of the Coulomb sign, rad/s (the simulator's Friction default)
-COULOMB_SMOOTHING = 1e-3
+#: default smoothing velocity of the Coulomb sign, rad/s (see the module doc)
+COULOMB_SMOOTHING = 0.1
 
 
 def body_names(model: pin.Model) -> list[str]:
