@@ -157,6 +157,20 @@ class Inertia:
 
 
 @dataclass(frozen=True)
+class Dynamics:
+    """Identified dynamic parameters (``sixplusthree identify estimate``) that replace the
+    URDF's: per body its ten dynamic parameters in Pinocchio's order [m (kg), m c (kg m) x3,
+    I at the joint frame origin (kg m^2): xx, xy, yy, xz, yz, zz], the nine rotor inertias
+    (kg m^2, the motor joints' armature) and the nine motor frictions (Coulomb N m, viscous
+    N m s/rad; recorded, used by the identification commands)."""
+
+    bodies: tuple[tuple[str, tuple[float, ...]], ...]
+    rotor_inertia: tuple[float, ...]
+    coulomb: tuple[float, ...]
+    viscous: tuple[float, ...]
+
+
+@dataclass(frozen=True)
 class RobotParameters:
     """One validated parameter set (SI units): geometry (Fig. 2), redundancy, gripper (None
     without one), limits (Sec. VII-A), motor, inertia, the source of every number (``sources``)
@@ -172,6 +186,7 @@ class RobotParameters:
     inertia: Inertia
     sources: dict[str, str]
     source_path: str  # where the set was read from
+    dynamics: Dynamics | None = None  # optional identified dynamic parameters (replace the URDF's)
 
     @property
     def has_gripper(self) -> bool:
@@ -400,8 +415,48 @@ def _inertia(d: Any) -> Inertia:
     )
 
 
+def _vector(section: str, key: str, value: Any, n: int, nonnegative: bool = True) -> tuple[float, ...]:
+    if not isinstance(value, list) or len(value) != n:
+        raise ParameterError(f"{section}.{key} must be a list of {n} numbers, got {short_repr(value)}")
+    return tuple(_number(section, f"{key}[{k}]", v, nonnegative=nonnegative) for k, v in enumerate(value))
+
+
+def _dynamics(d: Any) -> Dynamics | None:
+    """The optional ``dynamics`` section; every body physically consistent (mass > 0 and its
+    4 x 4 pseudo-inertia [[tr(I)/2 E - I, m c], [m c^T, m]] positive definite)."""
+    if d is None:
+        return None
+    import numpy as np
+
+    d = _check_keys("dynamics", d, ("bodies", "rotor_inertia", "coulomb", "viscous"))
+    if not isinstance(d["bodies"], dict):
+        raise ParameterError(f"dynamics.bodies must be a mapping body -> 10 numbers, got {type(d['bodies']).__name__}")
+    bodies = []
+    for name, v in d["bodies"].items():
+        pi = _vector("dynamics.bodies", str(name), v, 10, nonnegative=False)
+        m, h = pi[0], np.array(pi[1:4])
+        I = np.array([[pi[4], pi[5], pi[7]], [pi[5], pi[6], pi[8]], [pi[7], pi[8], pi[9]]])
+        J = np.zeros((4, 4))
+        J[:3, :3] = 0.5 * np.trace(I) * np.eye(3) - I
+        J[:3, 3] = J[3, :3] = h
+        J[3, 3] = m
+        if not (m > 0 and np.linalg.eigvalsh(J).min() > 0):
+            raise ParameterError(f"dynamics.bodies.{name}: not physically consistent (mass {m:g} kg, smallest eigenvalue of the "
+                                 f"pseudo-inertia {np.linalg.eigvalsh(J).min():.3g}); need mass > 0 and a positive definite pseudo-inertia")
+        bodies.append((str(name), pi))
+    rotor = _vector("dynamics", "rotor_inertia", d["rotor_inertia"], 9)
+    if min(rotor) <= 0:
+        raise ParameterError("dynamics.rotor_inertia: every rotor inertia must be > 0 kg m^2")
+    return Dynamics(tuple(bodies), rotor, _vector("dynamics", "coulomb", d["coulomb"], 9),
+                    _vector("dynamics", "viscous", d["viscous"], 9))
+
+
 def parse_parameters(data: Any, source_path: str = "<memory>") -> RobotParameters:
-    """Validate a parsed YAML document and build the parameter dataclasses."""
+    """Validate a parsed YAML document and build the parameter dataclasses (``dynamics`` is an
+    optional top-level section, :class:`Dynamics`)."""
+    dynamics = data.get("dynamics") if isinstance(data, dict) else None
+    if isinstance(data, dict) and "dynamics" in data:
+        data = {k: v for k, v in data.items() if k != "dynamics"}
     d = _check_keys("<top level>", data, _TOP_KEYS)
     check_name(d["name"])
     if not isinstance(d["description"], str):
@@ -427,6 +482,7 @@ def parse_parameters(data: Any, source_path: str = "<memory>") -> RobotParameter
         inertia=_inertia(d["inertia"]),
         sources={str(k): str(v) for k, v in sources.items()},
         source_path=source_path,
+        dynamics=_dynamics(dynamics),
     )
 
 

@@ -29,7 +29,8 @@ def register(sub) -> None:
     a.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     a.add_argument("--out", required=True, metavar="DIR", help="output directory (replaced as a whole on success)")
     a.set_defaults(handler=run_plan)
-    s = ps.add_parser("simulate", help="the log of a trajectory on a perturbed true model, with encoder and current noise")
+    s = ps.add_parser("simulate", help="the log of a trajectory tracked by the position controller on the plant of a "
+                                       "perturbed true model, with encoder quantisation and current noise")
     add_params_argument(s)
     s.add_argument("--trajectory", required=True, metavar="FILE", help="trajectory.csv of 'identify plan'")
     s.add_argument("--truth", metavar="FILE", help="truth.yaml of an earlier simulate (default: a new perturbed truth)")
@@ -44,8 +45,11 @@ def register(sub) -> None:
     e.add_argument("--validation-log", metavar="FILE", help="a second log for the validation residual")
     e.add_argument("--truth", metavar="FILE", help="truth.yaml of 'identify simulate' (adds the recovery errors)")
     e.add_argument("--cutoff-hz", type=float, default=15.0, metavar="F",
-                   help="zero-phase low-pass cut-off, Hz (default 15: three times the planned excitation's bandwidth)")
-    e.add_argument("--regression-rate-hz", type=float, default=200.0, metavar="F", help="samples used per second (default 200)")
+                   help="parallel filter of the regressor and the torques, zero-phase, Hz (default 15: three times the "
+                        "planned excitation's bandwidth)")
+    e.add_argument("--differentiation-cutoff-hz", type=float, default=40.0, metavar="F",
+                   help="zero-phase filter of the encoder angles and torques before differentiation, Hz (default 40)")
+    e.add_argument("--regression-rate-hz", type=float, default=100.0, metavar="F", help="rows per motor and second (default 100)")
     e.add_argument("--out", required=True, metavar="DIR", help="output directory (replaced as a whole on success)")
     e.set_defaults(handler=run_estimate)
 
@@ -84,11 +88,13 @@ def run_plan(args) -> int:
         robot, R, base = _robot_and_base(args)
         plan = plan_excitation(robot, base, opts, R)
         t = np.arange(int(round(args.duration * args.rate_hz))) / args.rate_hz
-        theta, _, ok = motor_angles(robot, plan.best.trajectory.evaluate(t)[0])
-        if not ok.all():
-            raise InputError(f"the planned trajectory leaves the IK at t = {t[int(np.argmin(ok))]:.4f} s; use another --seed")
-        cols = {"t_s": t} | {c: theta[:, k] for k, c in enumerate(THETA_COLUMNS)}
-        o.write("trajectory.csv", csv_table(cols, fmt=".17g"))
+        # the plan, and the random feasible candidate (the baseline; a second log for validation)
+        for name, cand in (("trajectory.csv", plan.best), ("random_trajectory.csv", plan.random)):
+            theta, _, ok = motor_angles(robot, cand.trajectory.evaluate(t)[0])
+            if not ok.all():
+                raise InputError(f"the {name[:-4].replace('_', ' ')} leaves the IK at t = {t[int(np.argmin(ok))]:.4f} s; use another --seed")
+            cols = {"t_s": t} | {c: theta[:, k] for k, c in enumerate(THETA_COLUMNS)}
+            o.write(name, csv_table(cols, fmt=".17g"))
         summary = {
             "condition_number": plan.best.condition_number,
             "random_condition_number": plan.random.condition_number,
@@ -110,15 +116,13 @@ def run_plan(args) -> int:
 def run_simulate(args) -> int:
     """``sixplusthree identify simulate``: the motor-torque log of a trajectory on a robot with
     perturbed (known) parameters, written with the true parameters beside it; returns 0."""
-    import numpy as np
     import yaml
 
     from ..errors import InputError
     from ..identification import measurement as meas
-    from ..identification.estimate import central_difference
+    from ..identification.controlled import controlled_log
     from ..identification.log import read_trajectory
     from ..identification.regressor import COULOMB_SMOOTHING
-    from ..identification.synthetic import synthetic_log
     from ..io import OutputSet, json_bytes
 
     finite("--spread", [args.spread])
@@ -133,13 +137,8 @@ def run_simulate(args) -> int:
         else:
             pi = meas.perturbed_parameters(robot, args.spread, args.seed)
         truth_robot = meas.robot_with_parameters(robot, pi)
-        h = float(np.median(np.diff(t)))
-        td = central_difference(theta, h)
-        tdd = central_difference(td, h)
-        log, _ = synthetic_log(truth_robot, t, theta, td, tdd, coulomb=pi[R.layout.coulomb], viscous=pi[R.layout.viscous])
+        log, extras = controlled_log(robot, truth_robot, pi, t, theta, noise=not args.noise_free, seed=args.seed + 1)
         noise = 0.0 if args.noise_free else meas.CURRENT_NOISE_A * meas.TORQUE_CONSTANT
-        if not args.noise_free:
-            log = meas.measured(log, robot.params.motor.encoder_counts, seed=args.seed + 1)
         o.write("log.csv", log.csv())
         truth = {"parameters": {n: float(v) for n, v in zip(names, pi, strict=True)},
                  "coulomb_smoothing_rad_s": COULOMB_SMOOTHING,
@@ -147,8 +146,11 @@ def run_simulate(args) -> int:
                            "torque_constant_nm_a": meas.TORQUE_CONSTANT,
                            "encoder_counts": 0 if args.noise_free else int(robot.params.motor.encoder_counts)}}
         o.write("truth.yaml", yaml.safe_dump(truth, sort_keys=False).encode())
-        o.write("summary.json", json_bytes({"samples": len(log), "duration_s": float(t[-1] - t[0]), "noise_rms_nm": noise}))
-    print(f"wrote {args.out}: {len(log)} samples")
+        o.write("summary.json", json_bytes({"samples": len(log), "duration_s": float(t[-1] - t[0]), "noise_rms_nm": noise,
+                                            "tracking_error_max_rad": extras["tracking_error_max_rad"],
+                                            "saturated_samples": extras["saturated_samples"]}))
+    print(f"wrote {args.out}: {len(log)} samples through the position controller and the plant "
+          f"(tracking error max {extras['tracking_error_max_rad']:.3g} rad)")
     return 0
 
 
@@ -198,76 +200,113 @@ def _figures(est, data, pred, base):
 
 def run_estimate(args) -> int:
     """``sixplusthree identify estimate``: read a log, estimate the base parameters and friction by
-    least squares and write them with the torque residuals (N m) and figures; returns 0."""
+    weighted least squares, make a physically consistent parameter set of them and write it with
+    the torque residuals (N m), the recovery errors (with ``--truth``) and figures; returns 0."""
+    import time
+
     import numpy as np
     import yaml
 
-    from ..identification.base import random_states
-    from ..identification.estimate import EstimateOptions, gravity_torques, regression_data, solve, torque_residual_rms
+    from ..dynamics.grids import translational_grid
+    from ..identification.consistent import consistent_parameters
+    from ..identification.estimate import EstimateOptions, gravity_torques, regression_data, solve
     from ..identification.log import read_log
+    from ..identification.parameter_set import IDENTIFIABLE_REL_STD, identified_document
     from ..identification.regressor import parameter_vector
-    from ..io import OutputSet, json_bytes, png_bytes
+    from ..io import OutputSet, csv_table, json_bytes, png_bytes
 
     finite("--cutoff-hz", [args.cutoff_hz])
     finite("--regression-rate-hz", [args.regression_rate_hz])
-    opts = EstimateOptions(cutoff_hz=args.cutoff_hz, regression_rate_hz=args.regression_rate_hz)
+    finite("--differentiation-cutoff-hz", [args.differentiation_cutoff_hz])
+    opts = EstimateOptions(cutoff_hz=args.cutoff_hz, differentiation_cutoff_hz=args.differentiation_cutoff_hz,
+                           regression_rate_hz=args.regression_rate_hz)
     opts.validate()
     log = read_log(args.log)
     vlog = read_log(args.validation_log, "--validation-log") if args.validation_log else None
     with OutputSet.directory(args.out, kind="identify.estimate", command=sys.argv) as o:
-        import time
-
         robot, R, base = _robot_and_base(args)
         t0 = time.perf_counter()
         data = regression_data(robot, log, base, opts, R)
         est = solve(data, base.names(), opts.weighted)
         seconds = time.perf_counter() - t0
         pred = (data.W @ est.beta).reshape(-1, 9)
-        prior = base.from_full(parameter_vector(R.model, robot))
+        prior_pi = parameter_vector(R.model, robot, 0.0, 0.0)
+        prior = base.from_full(prior_pi)
+        cset = consistent_parameters(R.layout, base, est.beta, est.cov, prior_pi)
+        rel_std = est.std / np.maximum(np.abs(est.beta), 1e-300)
+        ident = rel_std <= IDENTIFIABLE_REL_STD
         summary = {
             "base_parameters": base.rank,
+            "identifiable_base_parameters": int(ident.sum()),
             "samples": est.samples,
             "condition_number": est.condition_number,
             "torque_residual_rms_nm": {"per_motor": est.residual_rms_nm.tolist(), "overall": est.residual_rms_overall_nm},
             "estimation_time_s": seconds,
             "cutoff_hz": opts.cutoff_hz,
-            "physical_consistency": "not enforced",
+            "differentiation_cutoff_hz": opts.differentiation_cutoff_hz,
+            "physical_consistency": "log-Cholesky parametrisation of every body's pseudo-inertia",
+            "consistent_misfit_rms": cset.misfit_rms,
         }
+        vdata = None
         if vlog is not None:
-            v, _ = torque_residual_rms(robot, vlog, base, est.beta, opts)
+            vdata = regression_data(robot, vlog, base, opts, R)
+            v = np.sqrt(np.mean((vdata.tau - (vdata.W @ est.beta).reshape(-1, 9)) ** 2, axis=0))
             summary["validation_torque_residual_rms_nm"] = {"per_motor": v.tolist(), "overall": float(np.sqrt(np.mean(v**2)))}
+        rows = None
         if args.truth:
             pi = _read_truth(args.truth, R.layout.names())
-            with open(args.truth, "rb") as f:
-                noise = yaml.safe_load(f.read())["noise"]["torque_std_nm"]
-            summary["noise_rms_nm"] = float(noise)
             bt = base.from_full(pi)
-            rel = np.abs(est.beta - bt) / np.maximum(np.abs(bt), 1e-3 * np.abs(bt).max())
-            summary["base_parameter_error_rel_max"] = float(rel.max())
-            summary["base_parameter_error_rel_median"] = float(np.median(rel))
-            qs = random_states(robot, 50, seed=12345)[0]
-            dg = gravity_torques(R, base, est.beta, qs) - gravity_torques(R, base, bt, qs)
+            # the noise level as the estimator sees it: the truth's residual on the filtered log
+            summary["noise_rms_nm"] = float(np.sqrt(np.mean((data.tau.reshape(-1) - data.W @ bt) ** 2)))
+            if vdata is not None:
+                summary["validation_noise_rms_nm"] = float(np.sqrt(np.mean((vdata.tau.reshape(-1) - vdata.W @ bt) ** 2)))
+            err = np.abs(est.beta - bt)
+            rel = err / np.maximum(np.abs(bt), 1e-300)
+            summary["base_parameter_error_rel_max"] = float(rel[ident].max()) if ident.any() else None
+            summary["base_parameter_error_std_max"] = float(np.max(err / np.maximum(est.std, 1e-300)))
+            summary["base_parameter_error_std_median"] = float(np.median(err / np.maximum(est.std, 1e-300)))
+            grid = translational_grid(robot, 0.1)
+            qs = grid.q[grid.ok]
+            full_beta = base.from_full(cset.pi)
+            dg = gravity_torques(R, base, full_beta, qs) - gravity_torques(R, base, bt, qs)
+            summary["gravity_grid_poses"] = len(qs)
             summary["gravity_torque_error_max_nm"] = float(np.abs(dg).max())
             summary["gravity_torque_error_rms_nm"] = float(np.sqrt(np.mean(dg**2)))
-        ident = {"note": "base parameters (combinations of the bodies' dynamic parameters, SI) and friction; "
-                         "value, standard deviation and the prior's value",
-                 "parameters": [{"name": n, "value": float(b), "std": float(s), "prior": float(p)}
-                                for n, b, s, p in zip(est.names, est.beta, est.std, prior, strict=True)]}
-        o.write("identified.yaml", yaml.safe_dump(ident, sort_keys=False, width=100000).encode())
+            rows = {"name": est.names, "truth": bt, "estimate": est.beta, "std": est.std, "error_rel": rel,
+                    "error_std": err / np.maximum(est.std, 1e-300), "identifiable": ident.astype(int)}
+        doc = identified_document(args.params, R.layout, base, est, cset.pi, prior_pi, str(args.log))
+        o.write("identified.yaml", yaml.safe_dump(doc, sort_keys=False, width=100000).encode())
+        base_rows = {"name": est.names, "estimate": est.beta, "std": est.std, "prior": prior}
+        o.write("base_parameters.csv", csv_table(rows or base_rows, fmt=".10g"))
         for name, fig in _figures(est, data, pred, base).items():
             o.write(name, png_bytes(fig))
         lines = ["# Dynamic identification", "",
-                 f"- log: {len(log)} samples, {est.samples} used (cut-off {opts.cutoff_hz:g} Hz, regression at "
+                 f"- log: {len(log)} samples, {est.samples} rows per motor used (differentiation filter "
+                 f"{opts.differentiation_cutoff_hz:g} Hz, parallel filter {opts.cutoff_hz:g} Hz, rows at "
                  f"{opts.regression_rate_hz:g} Hz)",
-                 f"- base parameters: {base.rank}; condition number (unit-norm columns) {est.condition_number:.4g}",
+                 f"- base parameters: {base.rank}, identifiable (relative standard deviation <= "
+                 f"{IDENTIFIABLE_REL_STD:.1%}): {int(ident.sum())}; condition number (unit-norm columns) {est.condition_number:.4g}",
                  f"- torque residual RMS {est.residual_rms_overall_nm:.4g} N m",
-                 "- physical consistency: not enforced (unconstrained weighted least squares)", "",
-                 "![torques](torques.png)", "", "![parameters](parameters.png)", ""]
+                 "- physical consistency: log-Cholesky parametrisation of every body's pseudo-inertia; the consistent set "
+                 f"differs from the estimate by {cset.misfit_rms:.3g} (RMS of the whitened difference of the base parameters)"]
+        for k in ("validation_torque_residual_rms_nm",):
+            if k in summary:
+                lines.append(f"- validation torque residual RMS {summary[k]['overall']:.4g} N m")
+        for k, label in (("noise_rms_nm", "noise level (truth's residual) N m"), ("base_parameter_error_rel_max",
+                         "largest relative error of an identifiable base parameter"),
+                         ("base_parameter_error_std_max", "largest error of any base parameter, standard deviations"),
+                         ("gravity_torque_error_max_nm", "largest gravity-torque error over the grid, N m")):
+            if summary.get(k) is not None:
+                lines.append(f"- {label}: {summary[k]:.4g}")
+        lines += ["", "![torques](torques.png)", "", "![parameters](parameters.png)", ""]
         o.write("report.md", "\n".join(lines).encode())
         o.write("summary.json", json_bytes(summary))
-    print(f"base parameters   {base.rank}, condition number {est.condition_number:.4g}")
+    print(f"base parameters   {base.rank} ({int(ident.sum())} identifiable), condition number {est.condition_number:.4g}")
     print(f"torque residual   RMS {est.residual_rms_overall_nm:.4g} N m")
-    if "base_parameter_error_rel_max" in summary:
-        print(f"recovery          max relative error {summary['base_parameter_error_rel_max']:.3g}")
+    if "validation_torque_residual_rms_nm" in summary:
+        print(f"validation        RMS {summary['validation_torque_residual_rms_nm']['overall']:.4g} N m")
+    if summary.get("base_parameter_error_rel_max") is not None:
+        print(f"recovery          max relative error {summary['base_parameter_error_rel_max']:.3g} (identifiable), "
+              f"max {summary['base_parameter_error_std_max']:.3g} standard deviations (all)")
     print(f"wrote {args.out}")
     return 0

@@ -205,6 +205,7 @@ class Estimate:
     condition_number: float
     samples: int
     seconds: float
+    cov: np.ndarray | None = field(default=None, repr=False)  # (r, r) covariance of beta
 
     @property
     def residual_rms_overall_nm(self) -> float:
@@ -235,7 +236,7 @@ def solve(data: RegressionData, names: list[str], weighted: bool = True) -> Esti
     Ws = Ww / s
     cov = np.linalg.pinv(Ws.T @ Ws) / np.outer(s, s) * chi2 * correlation_factor(r)
     std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    return Estimate(names, x, std, sigma, np.sqrt(np.mean(r**2, axis=0)), cond, n, time.perf_counter() - t0)
+    return Estimate(names, x, std, sigma, np.sqrt(np.mean(r**2, axis=0)), cond, n, time.perf_counter() - t0, cov)
 
 
 def correlation_factor(r: np.ndarray, max_lag: int = 20) -> float:

@@ -7,7 +7,7 @@ k_t i with k_t = :data:`TORQUE_CONSTANT` (maxon EC 90 flat 500267 data sheet, 23
 measured current carries white Gaussian noise of standard deviation :data:`CURRENT_NOISE_A`
 (0.02 A, an estimate: a few counts of a 12-bit current sense over +-20 A), so the torque noise is
 4.6 mN m per sample. Friction (estimates, no data sheet value): Coulomb 0.1 N m, viscous
-0.02 N m s/rad per motor, with the regressor's smooth sign.
+0.02 N m s/rad per motor, with the regressor's smooth sign tanh(theta' / 0.1 rad/s).
 
 The truth: every body's ten dynamic parameters scaled by one factor 1 + d_j, d_j uniform in
 +-``spread`` (a uniform scaling keeps an inertia physically consistent), rotor inertias likewise.

@@ -159,6 +159,24 @@ def _description(p: RobotParameters) -> tuple[str, dict]:
     return entry["urdf_text"], entry["closure_data"]
 
 
+def _apply_dynamics(model: pin.Model, dyn, act_v: np.ndarray) -> None:
+    """Replace the URDF's inertias by identified ones (``parameters.Dynamics``): a body is named
+    by its first URDF link (the joint's child) or, failing that, its joint."""
+    joint_of = {}
+    for f in model.frames:
+        if f.type == pin.FrameType.BODY and f.parentJoint > 0:
+            joint_of.setdefault(f.name, f.parentJoint)
+    for j in range(1, model.njoints):
+        joint_of.setdefault(model.names[j], j)
+    for name, pi in dyn.bodies:
+        if name not in joint_of:
+            raise ParameterError(f"dynamics.bodies.{name}: no such body in the model")
+        model.inertias[joint_of[name]] = pin.Inertia.FromDynamicParameters(np.asarray(pi, dtype=float))
+    arm = np.array(model.armature)
+    arm[act_v] = dyn.rotor_inertia
+    model.armature = arm
+
+
 def load_robot(params: RobotParameters | str | Path = "prototype", urdf: str | Path | None = None) -> Robot:
     """Build the Pinocchio models of a parameter set (or of a URDF file and its sidecar).
 
@@ -210,6 +228,8 @@ def load_robot(params: RobotParameters | str | Path = "prototype", urdf: str | P
         jid = model.getJointId(name)
         model.armature[model.joints[jid].idx_v] = float(m["armature"])
     act_v = np.array([model.joints[model.getJointId(n)].idx_v for n in act])
+    if p.dynamics is not None:
+        _apply_dynamics(model, p.dynamics, act_v)
     return Robot(
         params=p,
         geometry=RobotGeometry.from_parameters(p),
