@@ -56,7 +56,8 @@ def test_bad_log_exit_2(cli, tmp_path, edit, words):
 @pytest.mark.slow
 def test_plan_simulate_estimate(cli, tmp_path):
     """A short plan (4 s at 200 Hz, 3 candidates): the plan's condition number is below the
-    random candidate's; a noise-free simulated log of it is estimated with every summary key."""
+    random candidate's; a noise-free log of it through the controller and the plant is estimated
+    with every summary key, and the identified set loads in ``dynamics pose``."""
     code, out, err = cli("identify", "plan", "--duration", 4, "--rate-hz", 200, "--candidates", 3, "--samples", 30,
                          "--out", tmp_path / "plan")
     assert code == 0, err
@@ -76,9 +77,15 @@ def test_plan_simulate_estimate(cli, tmp_path):
     for key in ("base_parameters", "torque_residual_rms_nm", "noise_rms_nm", "condition_number",
                 "validation_torque_residual_rms_nm", "base_parameter_error_rel_max", "gravity_torque_error_max_nm"):
         assert key in e
+    for key in ("torque_residual_rms_nm", "validation_torque_residual_rms_nm"):
+        assert set(e[key]) == {"per_motor", "overall"} and len(e[key]["per_motor"]) == 9
     assert len(e["torque_residual_rms_nm"]["per_motor"]) == 9
     assert e["torque_residual_rms_nm"]["overall"] < 0.01  # N m, filter and differences on a noise-free log
     ident = yaml.safe_load((tmp_path / "est" / "identified.yaml").read_text())
-    assert len(ident["parameters"]) == e["base_parameters"]
-    for f in ("torques.png", "parameters.png", "report.md"):
+    assert ident["name"] == "prototype_identified" and len(ident["dynamics"]["bodies"]) == 23
+    for f in ("torques.png", "parameters.png", "report.md", "base_parameters.csv"):
         assert (tmp_path / "est" / f).is_file()
+    # the identified set drives the other commands
+    code, out, err = cli("dynamics", "pose", "--params", tmp_path / "est" / "identified.yaml", "--position-mm", 0, 0, 350)
+    assert code == 0, err
+    assert "prototype_identified" in out

@@ -250,7 +250,8 @@ def run_estimate(args) -> int:
         vdata = None
         if vlog is not None:
             vdata = regression_data(robot, vlog, base, opts, R)
-            v = np.sqrt(np.mean((vdata.tau - (vdata.W @ est.beta).reshape(-1, 9)) ** 2, axis=0))
+            # the identified (consistent) set's prediction: the model a user loads
+            v = np.sqrt(np.mean((vdata.tau - (vdata.W @ base.from_full(cset.pi)).reshape(-1, 9)) ** 2, axis=0))
             summary["validation_torque_residual_rms_nm"] = {"per_motor": v.tolist(), "overall": float(np.sqrt(np.mean(v**2)))}
         rows = None
         if args.truth:
