@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import re
 import subprocess
 import sys
@@ -20,50 +21,13 @@ from sixplusthree.report.plan import default_stages
 from sixplusthree.report.stage import SECTIONS, Stage, StageError, build_options
 from sixplusthree.view.screenshot import find_chromium, load_rgb
 
-from .conftest import REPO
-
-FAKE_ERROR = "the fake stage fails on purpose"
-
-
-def _fail(ctx, out, opts):
-    (out / "partial.csv").write_text("a\n1\n")  # a failed stage's files never reach the report
-    raise RuntimeError(FAKE_ERROR)
-
-
-FAILING = Stage("fake_failure", "control", "A stage that fails", options={"tiny": {}}, run=_fail)
-
-
-def _counting(stages, calls):
-    """The stages with their study's compute (or their run function) counting its calls."""
-    out = []
-    for st in stages:
-        if st.study is not None:
-            def compute(robot, options, progress, _compute=st.study.compute, _key=st.key):
-                calls[_key] = calls.get(_key, 0) + 1
-                return _compute(robot, options, progress)
-            out.append(dataclasses.replace(st, study=dataclasses.replace(st.study, compute=compute)))
-        else:
-            def run(ctx, d, opts, _run=st.run, _key=st.key):
-                calls[_key] = calls.get(_key, 0) + 1
-                return _run(ctx, d, opts)
-            out.append(dataclasses.replace(st, run=run))
-    return out
+from .conftest import FAKE_ERROR, REPO, _counting
 
 
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
-    """The tiny report of the prototype, built twice with the same cache (call counts per run)."""
-    base = tmp_path_factory.mktemp("report")
-    out, cache = base / "prototype", base / "cache"
-    calls1, calls2 = {}, {}
-    lines = []
-    opts = ReportOptions(params="prototype", mode="tiny", cache_dir=cache, progress=False, log=lines.append)
-    s1 = build_report(out, opts, stages=_counting(default_stages() + [FAILING], calls1))
-    first = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()}
-    s2 = build_report(out, opts, stages=_counting(default_stages() + [FAILING], calls2))
-    return {"out": out, "cache": cache, "s1": s1, "s2": s2, "calls1": calls1, "calls2": calls2, "first": first,
-            "lines": lines}
-
+def tiny(tiny_report):
+    """The session's tiny report of the prototype (conftest: built twice with the same cache, a failing stage added)."""
+    return tiny_report
 
 
 @pytest.mark.slow
@@ -82,7 +46,7 @@ def test_summary_has_every_top_level_key_and_every_stage(tiny):
         assert s[sec][name]["status"] == "ok", s[sec][name].get("error")
     m = s["model"]["description"]["summary"]
     assert (m["nq"], m["nv"], m["constraint_rank"], m["mobility"]) == (25, 24, 15, 9)
-    assert s["singularity"]["locus"]["summary"]["free_box_deg"] == pytest.approx([30.0, 150.0], abs=1e-6)
+    assert s["singularity"]["locus"]["summary"]["free_box_rad"] == pytest.approx(np.radians([30.0, 150.0]), abs=1e-8)
     assert len(s["paper_comparison"]) == len(CLAIMS)
 
 
@@ -251,7 +215,7 @@ def test_paper_lookup_and_verdicts():
     summary = {"model": {"description": {"status": "ok", "summary": {"moving_mass_kg": 12.5, "counterweight_mass_kg": 2.8}}},
                "workspace": {"orientational": {"status": "failed", "error": "boom", "summary": {}}}}
     assert lookup(summary, "model.description.moving_mass_kg") == (12.5, None)
-    v, why = lookup(summary, "workspace.orientational.torsion_span_deg")
+    v, why = lookup(summary, "workspace.orientational.torsion_span_rad")
     assert v is None and "failed: boom" in why
     v, why = lookup(summary, "dynamics.table.x")
     assert v is None and "not run" in why
@@ -260,6 +224,20 @@ def test_paper_lookup_and_verdicts():
     assert rows["counterweights"]["verdict"] == "agrees"
     assert rows["torsion_span"]["ours_text"] == NOT_COMPUTED
     assert rows["gough_stewart"]["reason"] == "no study computes this"
+
+
+def test_about_a_figure_is_graded_within_fifteen_percent_with_its_reason():
+    """102 rad/s^2 is 30 % below the paper's "about 145": it differs, and the cell says by how much."""
+    from sixplusthree.report.paper import verdict_text
+
+    acc = {k: 500.0 for k in ("+rx", "-rx", "+ry", "-ry", "+rz", "-rz", "+z", "-z")} | {"+x": 9.7, "-x": 11.0, "+y": 10.5, "-y": 12.0}
+    summary = {"dynamics": {"table": {"status": "ok", "summary": {"reference_max_acceleration_continuous_torque_si": acc}}}}
+    acc.update({"-ry": 102.0, "+z": 28.0})
+    rows = {r["id"]: r for r in compare(summary, "prototype")}
+    assert verdict_text(rows["acc_ang"]) == "differs (30% below 145; within 15% agrees)"
+    assert verdict_text(rows["acc_xy"]) == "agrees (3% below 10; within 15% agrees)"
+    assert verdict_text(rows["acc_z"]) == "agrees (12% above 25; within 15% agrees)"
+    assert verdict_text(rows["moving_motors"]) == "-"
 
 
 @pytest.mark.cli
@@ -291,7 +269,8 @@ def test_model_summary_has_info_fields_and_every_parameter_with_a_source(robot):
     rows = {r["key"]: r for r in s["parameters"]}
     assert rows["geometry.R_p"] == {"key": "geometry.R_p", "value": 0.125, "unit": "m", "source": "platform circumradius, Sec. VII"}
     assert rows["motor.encoder_counts"]["source"] == "counts per turn with quadrature, Sec. IX"
-    assert rows["limits.s2_s7_angle"]["value_deg"] == pytest.approx([10.0, 170.0])
+    assert rows["limits.s2_s7_angle"]["unit"] == "rad"
+    assert np.degrees(rows["limits.s2_s7_angle"]["value"]) == pytest.approx([10.0, 170.0])
     numeric = [r for r in s["parameters"] if not isinstance(r["value"], str)]
     assert len(numeric) > 35 and all(r["source"] for r in numeric), [r["key"] for r in numeric if not r["source"]]
     assert sum(s["body_masses_kg"].values()) == pytest.approx(s["moving_mass_kg"], abs=1e-12)
@@ -309,14 +288,14 @@ def test_verdicts_only_on_what_the_run_computed_for_its_own_set():
              "displacement_amplitude_m": {"x": 0.15, "y": 0.0, "z": 0.0}, "peak_acceleration_m_s2": {"x": 13.0, "y": 0.1, "z": 0.1},
              "reflected_mass_kg": {"x": 0.59, "y": 0.59, "z": 0.3}, "reflected_mass_beta_free_kg": {"x": 0.39, "y": 0.4, "z": 0.28}}
     summary = {"control": {"interaction": {"status": "ok", "summary": inter}},
-               "workspace": {"orientational": {"status": "ok", "summary": {"torsion_span_deg": 221.0}},
-                             "counterpart": {"status": "ok", "summary": {"max_tilt_any_deg": 41.0}},
-                             "axis_rotations": {"status": "ok", "summary": {"with_collisions": {"smallest_symmetric_reach_deg": 57.0},
-                                                                          "no_collisions": {"smallest_symmetric_reach_deg": 57.0}}}}}
+               "workspace": {"orientational": {"status": "ok", "summary": {"torsion_span_rad": math.radians(221.0)}},
+                             "counterpart": {"status": "ok", "summary": {"max_tilt_any_rad": math.radians(41.0)}},
+                             "axis_rotations": {"status": "ok", "summary": {"with_collisions": {"smallest_symmetric_reach_rad": math.radians(57.0)},
+                                                                          "no_collisions": {"smallest_symmetric_reach_rad": math.radians(57.0)}}}}}
     rows = {r["id"]: r for r in compare(summary, "prototype")}
     for cid in ("force_z", "perceived_z_sim", "amplitude_z", "acc_user_z", "force_xy", "perceived_xy_sim"):
         assert rows[cid]["ours_text"] == NOT_RUN and rows[cid]["verdict"] == "", cid
-    assert "stroke_run" in rows["force_z"]["reason"]
+    assert rows["force_z"]["reason"] == "this mode drives no z stroke"
     assert rows["torsion_span"]["ours_text"] == "221.0" and rows["torsion_span"]["verdict"].startswith("not graded")
     assert rows["counterpart_tilt"]["ours_text"] == "41.0" and rows["counterpart_tilt"]["verdict"] == ""
     assert rows["reflected_held"]["verdict"] == rows["reflected_free"]["verdict"] == ""

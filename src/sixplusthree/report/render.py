@@ -15,6 +15,8 @@ import html
 import re
 from pathlib import Path
 
+from .paper import verdict_text
+
 FIGURE_SUFFIXES = (".png", ".svg", ".jpg", ".jpeg", ".gif")
 DATA_SUFFIXES = (".csv", ".npz", ".npy", ".json", ".yaml", ".yml", ".xml", ".urdf")
 _MIME = {".png": "image/png", ".svg": "image/svg+xml", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".gif": "image/gif"}
@@ -35,6 +37,8 @@ h1 { font-size: 1.9em; margin-top: 0; } h2 { border-bottom: 2px solid var(--line
 h3 { margin-top: 1.8em; } h4 { margin-top: 1.4em; }
 a { color: var(--accent); }
 img { max-width: 100%; height: auto; border: 1px solid var(--line); border-radius: 4px; margin: 0.4em 0; }
+#key_figures + p img { width: 32%; margin-right: 0.6%; vertical-align: top; }
+#paper_comparison + p + table { font-size: 13px; } small { color: var(--muted); }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 14px; width: 100%; }
 td { overflow-wrap: break-word; }
 th, td { border: 1px solid var(--line); padding: 0.3em 0.6em; text-align: left; vertical-align: top; }
@@ -141,7 +145,9 @@ def stage_markdown(rec: dict, study_md: str | None, mapping: dict[str, str]) -> 
     if extra:
         body += ["Further figures of this stage:", ""]
         body += [f"![{Path(f).stem}]({mapping[f]})\n" for f in extra]
-    files = [f for f in sorted(mapping) if not mapping[f].startswith("figures/") and f != "report.md" and f not in used]
+    # the study's data files; not its output marker (a dot file that records the command line)
+    files = [f for f in sorted(mapping) if not mapping[f].startswith("figures/") and f != "report.md" and f not in used
+             and not Path(f).name.startswith(".")]
     if files:
         body += ["Files: " + ", ".join(f"[{f}]({mapping[f]})" for f in files), ""]
     return heading, "\n".join(body)
@@ -153,11 +159,13 @@ def _md_table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def paper_table_markdown(rows: list[dict]) -> str:
-    """The paper-vs-ours table as Markdown rows (quantity, paper, ours, verdict)."""
+    """The paper-vs-ours table as Markdown rows (quantity with its note, paper, where and the paper's robot, kind,
+    ours, verdict with its reason)."""
     out = [
-        "Every number the paper states about the robot, beside ours. *Paper's robot*: the set the paper's number is "
-        "about (Sec. VII's workspace study or the prototype of Sec. IX-XI); ours are of this report's set. "
-        "*Input*: a number we take from the paper; *result*: computed by a study of this report.",
+        "Every number the paper states about the robot, beside ours. *Where*: the paper's section and the set its "
+        "number is about (Sec. VII's workspace study, `paper_workspace`, or the prototype of Sec. IX-XI); ours are of "
+        "this report's set. *Input*: a number we take from the paper; *result*: computed by a study of this report; "
+        "*model*, *context*: shown, not graded.",
         "",
     ]
     table = []
@@ -165,11 +173,40 @@ def paper_table_markdown(rows: list[dict]) -> str:
         ours = r["ours_text"] + (f" {r['unit']}" if r["ours"] is not None and r["unit"] else "")
         if r["ours"] is None:
             ours += f" ({r['reason']})" if r.get("reason") else ""
-        note = r["note"]
-        table.append([r["quantity"], r["paper"], r["where"], r["paper_robot"], r["kind"], ours, r["verdict"] or "-",
-                      note or ""])
-    out += _md_table(["quantity", "paper", "where", "paper's robot", "kind", "ours", "verdict", "note"], table)
+        quantity = r["quantity"] + (f" <br><small>{r['note']}</small>" if r.get("note") else "")
+        where = r["where"] + ("" if r["paper_robot"] in ("-", "") else f"; {r['paper_robot']}")
+        table.append([quantity, r["paper"], where, r["kind"], ours, verdict_text(r)])
+    out += _md_table(["quantity", "paper", "where", "kind", "ours", "verdict"], table)
     return "\n".join(out) + "\n"
+
+
+#: The figures shown under the headline table, when their stage ran: (section, stage, file, caption).
+KEY_FIGURES = (
+    ("workspace", "translational", "fig3_layers.png", "Fig. 3: translational workspace"),
+    ("workspace", "orientational", "fig4_orientational.png", "Fig. 4: orientational workspace"),
+    ("workspace", "orientational", "fig5_zero_torsion.png", "Fig. 5: largest tilt at zero torsion"),
+    ("singularity", "locus", "locus.png", "Fig. 7: set-two locus and the free box"),
+    ("dynamics", "table", "fig1_perceived_mass.png", "perceived mass over a layer"),
+    ("control", "interaction", "fig15_displacement.png", "Fig. 15: the simulated interaction"),
+)
+
+
+def key_figures_markdown(sections: list[dict]) -> str:
+    """The key figures (:data:`KEY_FIGURES`) of the stages that ran, each linking to its stage, or "" for none."""
+    where = {(st["section"], st["name"]): st for s in sections for st in s["stages"] if st.get("status") == "ok"}
+    out = []
+    for section, name, file, caption in KEY_FIGURES:
+        st = where.get((section, name))
+        target = (st or {}).get("mapping", {}).get(file)
+        if target:
+            out.append(f"[![{caption}]({target})](#{section}-{name})")
+    return "\n".join(out) + "\n" if out else ""
+
+
+def _when(iso: str) -> str:
+    """``2026-12-21T18:01:05+00:00`` as ``2026-12-21 18:01 UTC`` (other text unchanged)."""
+    m = re.match(r"(\d{4}-\d\d-\d\d)T(\d\d:\d\d)(?::\d\d(?:\.\d+)?)?\+00:00$", str(iso))
+    return f"{m.group(1)} {m.group(2)} UTC" if m else str(iso)
 
 
 def document(meta: dict, sections: list[dict], paper_rows: list[dict]) -> list[dict]:
@@ -181,13 +218,16 @@ def document(meta: dict, sections: list[dict], paper_rows: list[dict]) -> list[d
     params_file = Path(str(meta["params_file"])).name  # the file's name: the builder's paths mean nothing to a reader
     intro = [
         f"Parameter set **{meta['params']}** (`{params_file}`), {meta['mode']} mode, sixplusthree "
-        f"{meta['version']}; built in {meta['elapsed_s']:.1f} s on {meta['generated']}. "
+        f"{meta['version']}; built in {meta['elapsed_s']:.0f} s on {_when(meta['generated'])}. "
         f"{ok} of {n} stages ran ({meta['n_cached']} from the cache); the table below gives every number the "
         "paper states beside ours, the sections follow, and the stages with their times close the page.",
         "",
     ]
     blocks.append({"kind": "intro", "title": meta["title"], "md": "\n".join(intro) + "\n"})
     blocks.append({"kind": "paper", "id": "paper_comparison", "title": "Paper vs ours", "md": paper_table_markdown(paper_rows)})
+    key = key_figures_markdown(sections)
+    if key:
+        blocks.append({"kind": "paper", "id": "key_figures", "title": "Key figures", "md": key})
     for s in sections:
         blocks.append({"kind": "section", "id": s["key"], "title": s["title"], "md": s.get("intro", "")})
         for st in s["stages"]:
@@ -211,9 +251,13 @@ def to_markdown(blocks: list[dict]) -> str:
             toc.append(f"- [{b['title']}](#{slug(b['title'])})")
         elif b["kind"] == "stage":
             toc.append(f"  - [{b['title']}](#{b['id']})")
+    toc_done = False
     for b in blocks:
+        if b["kind"] == "section" and not toc_done:  # the contents follow the results (the headline table first)
+            out += ["\n".join(toc), ""]
+            toc_done = True
         if b["kind"] == "intro":
-            out += [f"# {b['title']}", "", b["md"], "\n".join(toc), ""]
+            out += [f"# {b['title']}", "", b["md"]]
         elif b["kind"] in ("section", "paper"):
             out += [f"## {b['title']}", "", b["md"], ""]
         else:
