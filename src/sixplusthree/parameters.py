@@ -471,7 +471,8 @@ def _vector(section: str, key: str, value: Any, n: int, nonnegative: bool = True
 
 def _dynamics(d: Any) -> Dynamics | None:
     """The optional ``dynamics`` section; every body physically consistent (mass > 0 and its
-    4 x 4 pseudo-inertia [[tr(I)/2 E - I, m c], [m c^T, m]] positive definite)."""
+    4 x 4 pseudo-inertia [[tr(I)/2 E - I, m c], [m c^T, m]] positive semidefinite, to 1e-12 of
+    its largest eigenvalue)."""
     if d is None:
         return None
     import numpy as np
@@ -488,9 +489,10 @@ def _dynamics(d: Any) -> Dynamics | None:
         J[:3, :3] = 0.5 * np.trace(I) * np.eye(3) - I
         J[:3, 3] = J[3, :3] = h
         J[3, 3] = m
-        if not (m > 0 and np.linalg.eigvalsh(J).min() > 0):
+        w = np.linalg.eigvalsh(J)
+        if not (m > 0 and w.min() >= -1e-12 * w.max()):  # semidefinite: a lamina (the platform) is a body
             raise ParameterError(f"dynamics.bodies.{name}: not physically consistent (mass {m:g} kg, smallest eigenvalue of the "
-                                 f"pseudo-inertia {np.linalg.eigvalsh(J).min():.3g}); need mass > 0 and a positive definite pseudo-inertia")
+                                 f"pseudo-inertia {w.min():.3g}); need mass > 0 and a positive semidefinite pseudo-inertia")
         bodies.append((str(name), pi))
     rotor = _vector("dynamics", "rotor_inertia", d["rotor_inertia"], 9)
     if min(rotor) <= 0:

@@ -122,6 +122,7 @@ def run_simulate(args) -> int:
     from ..identification import measurement as meas
     from ..identification.controlled import controlled_log
     from ..identification.log import read_trajectory
+    from ..identification.parameter_set import dynamics_document
     from ..identification.regressor import COULOMB_SMOOTHING
     from ..io import OutputSet, json_bytes
 
@@ -146,6 +147,10 @@ def run_simulate(args) -> int:
                            "torque_constant_nm_a": meas.TORQUE_CONSTANT,
                            "encoder_counts": 0 if args.noise_free else int(robot.params.motor.encoder_counts)}}
         o.write("truth.yaml", yaml.safe_dump(truth, sort_keys=False).encode())
+        # the truth as a loadable parameter set too (compare any study on it with the identified set)
+        tdoc = dynamics_document(args.params, R.layout, pi, "truth", "The simulated true dynamics of identify simulate.")
+        tdoc["sources"].update({f"dynamics.{n}": "simulated truth (identify simulate)" for n in names})
+        o.write("truth_set.yaml", yaml.safe_dump(tdoc, sort_keys=False, width=100000).encode())
         o.write("summary.json", json_bytes({"samples": len(log), "duration_s": float(t[-1] - t[0]), "noise_rms_nm": noise,
                                             "tracking_error_max_rad": extras["tracking_error_max_rad"],
                                             "saturated_samples": extras["saturated_samples"]}))
