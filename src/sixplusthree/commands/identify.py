@@ -194,10 +194,12 @@ def _figures(est, data, pred, base):
     figs["torques.png"] = fig
     fig = Figure(figsize=(12, 5))
     ax = fig.add_subplot(1, 1, 1)
-    rel = np.abs(est.std) / np.maximum(np.abs(est.beta), 1e-3 * np.abs(est.beta).max())
-    ax.bar(np.arange(len(est.beta)), est.beta, yerr=3 * est.std, color=np.where(rel < 0.1, "C0", "C3"))
-    ax.set_xlabel("base parameter (index in identified.yaml)")
-    ax.set_ylabel("value (SI), error bars 3 sigma; red: sigma > 10 %")
+    from ..identification.parameter_set import IDENTIFIABLE_REL_STD
+
+    rel = np.abs(est.std) / np.maximum(np.abs(est.beta), 1e-300)
+    ax.bar(np.arange(len(est.beta)), est.beta, yerr=3 * est.std, color=np.where(rel <= IDENTIFIABLE_REL_STD, "C0", "C3"))
+    ax.set_xlabel("base parameter (row of base_parameters.csv)")
+    ax.set_ylabel(f"value (SI), error bars 3 sigma; blue: identifiable (sigma <= {IDENTIFIABLE_REL_STD:.1%})")
     fig.tight_layout()
     figs["parameters.png"] = fig
     return figs
