@@ -36,7 +36,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import AssemblyError, ForwardKinematicsError, ParameterError
-from ..kinematics.forward_fast import FastForward, assemble_kernel
+from ..jit import jit
+from ..kinematics.forward_fast import FastForward, assemble_in_place, assemble_kernel
 from ..model.assembly import closure_residual, solve_closure
 from ..orientation import quaternion_to_rotation
 from .encoder import COUNTS_PER_TURN, counts_from_angle
@@ -161,10 +162,7 @@ class ClosedAssembly:
         if self.fk.compiled:
             status, leg, it, p, Q = assemble_kernel(theta, self.p, self.Q, self.fk._consts, q, self._idx)
             if status:
-                try:
-                    self.fk._raise(status, leg)
-                except ForwardKinematicsError as exc:
-                    raise AssemblyError(f"the simulated robot cannot assemble: {exc}") from exc
+                self.fail(status, leg)
             self.fk.iterations = it
             self.p, self.Q = p, Q
         else:
@@ -189,6 +187,13 @@ class ClosedAssembly:
         q[iq + 3 : iq + 7] = pin.Quaternion(Q).coeffs()  # x y z w (3x faster than the batch helper here)
         self.p, self.Q = p, Q
 
+    def fail(self, status: int, leg: int) -> None:
+        """Raise the AssemblyError of a compiled assembly's failure status (and leg)."""
+        try:
+            self.fk._raise(status, leg)
+        except ForwardKinematicsError as exc:
+            raise AssemblyError(f"the simulated robot cannot assemble: {exc}") from exc
+
     def check(self, residual: float) -> bool:
         """Record the closure residual (m) of the current q; above 1e-10 m, polish the passive
         joints by Newton (``model.assembly.solve_closure``) and return True."""
@@ -199,6 +204,35 @@ class ClosedAssembly:
         q2, self.residual, _ = solve_closure(self.robot, self.q, self.robot.passive_v, tol=1e-13)
         self.q[:] = q2
         return True
+
+
+@jit
+def _rk4_advance(X, a, s, h, p, Q, C, q, idx):
+    """Classical RK4 bookkeeping after the acceleration a (9,) of stage s (1-4), in place on
+    X (6, 9) = [theta, theta', sum of the stage velocities (1, 2, 2, 1), sum of the stage
+    accelerations (1, 2, 2, 1), the stage's theta, the stage's theta']: the next stage's
+    (theta, theta') or, after stage 4, the step's new state (also as the next stage). Then the
+    configuration q at the next stage's theta (:func:`~sixplusthree.kinematics.forward_fast.
+    assemble_in_place`, warm start p, Q). Returns (status, leg, iterations) of the assembly."""
+    w = 1.0 if s == 1 or s == 4 else 2.0
+    c = 0.5 * h if s < 3 else h
+    for i in range(9):
+        vs = X[5, i]
+        if s == 1:
+            X[2, i] = vs
+            X[3, i] = a[i]
+        else:
+            X[2, i] += w * vs
+            X[3, i] += w * a[i]
+        if s < 4:
+            X[4, i] = X[0, i] + c * vs
+            X[5, i] = X[1, i] + c * a[i]
+        else:
+            X[0, i] = X[0, i] + (h / 6.0) * X[2, i]
+            X[1, i] = X[1, i] + (h / 6.0) * X[3, i]
+            X[4, i] = X[0, i]
+            X[5, i] = X[1, i]
+    return assemble_in_place(X[4], p, Q, C, q, idx)
 
 
 class PlantBase:
@@ -214,6 +248,7 @@ class PlantBase:
         self.dt = float(dt)
         self.t = 0.0
         self.tau_max = motor_table(robot, "torque_peak")
+        self._neg_tau_max = -self.tau_max
         try:
             self.counts_per_turn = motor_table(robot, "encoder_counts").astype(np.int64)
         except KeyError:
@@ -230,9 +265,11 @@ class PlantBase:
     def _saturate(self, tau) -> np.ndarray:
         """tau (9,) N m checked and clipped at the peak torques (recorded in last_tau, saturated)."""
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (9,) or not np.all(np.isfinite(tau)):
+        # a finite sum means finite terms (nan and inf propagate): cheaper than isfinite, which
+        # decides only when the sum is not finite (huge finite torques can overflow it)
+        if tau.shape != (9,) or (not math.isfinite(tau.sum()) and not np.all(np.isfinite(tau))):
             raise ValueError(f"tau must be 9 finite torques (N m), got {tau!r}")
-        tau_s = np.clip(tau, -self.tau_max, self.tau_max)
+        tau_s = np.minimum(np.maximum(tau, self._neg_tau_max), self.tau_max)
         self.saturated = tau_s != tau
         self.last_tau = tau_s
         return tau_s
@@ -243,7 +280,7 @@ class PlantBase:
         if wrench is None:
             return None
         wrench = np.asarray(wrench, dtype=float)
-        if wrench.shape != (6,) or not np.all(np.isfinite(wrench)):
+        if wrench.shape != (6,) or (not math.isfinite(wrench.sum()) and not np.all(np.isfinite(wrench))):
             raise ValueError(f"wrench must be 6 finite values [f; m], got {wrench!r}")
         return wrench if wrench.any() else None
 
@@ -260,7 +297,8 @@ class PinocchioPlant(PlantBase):
     ``dynamics.gravity.gravity_vector``); ``gravity=False`` switches gravity off (energy checks).
     ``route`` "fast" (default: ``ActuatedDynamics`` and ``FastForward`` on their compiled or
     numpy batch routes, the closure residual of each step taken from the evaluation that the
-    next step needs anyway) or "reference" (the frame-by-frame dynamics, the Python-float
+    next step needs anyway; compiled, a stage is crba, nonLinearEffects, two kernels of
+    ``ActuatedDynamics.stage`` and one kernel for the RK4 bookkeeping and the next assembly) or "reference" (the frame-by-frame dynamics, the Python-float
     forward kinematics and a separate residual check, as first written): the same trajectories
     to rounding (tests/test_simulation.py).
     """
@@ -279,14 +317,17 @@ class PinocchioPlant(PlantBase):
         self.gravity = bool(gravity)
         self.dyn = ActuatedDynamics(robot, mounting=mounting, route="fast" if route == "fast" else "reference")
         self._solve = kernels.solve if (route == "fast" and kernels.HAVE_NUMBA) else np.linalg.solve
-        # the inner stages in two kernel calls; gravity through the model's own (zero when off)
-        self._stage = None
+        # compiled route: every stage in ActuatedDynamics.stage (gravity through the model's own,
+        # zero when off), the step-end stage's terms kept for the next step's first stage
+        self._stage_dyn = None
         if route == "fast" and self.dyn.route == "compiled":
             self._stage_dyn = self.dyn
             if not self.gravity:
                 self._stage_dyn = ActuatedDynamics(robot, mounting=mounting, route="compiled")
                 self._stage_dyn.model.gravity = pin.Motion.Zero()
-            self._stage = self._stage_dyn.stage_acceleration
+        self._stage_terms = None  # (M_a, c_a + g_a, G, Jp) at the current state (compiled route)
+        self._X = np.zeros((6, 9))  # RK4 state of the compiled route (see _rk4_advance)
+        self._zero_tau = np.zeros(9)
         self._theta = np.zeros(9)
         self._theta_dot = np.zeros(9)
         self._assembly: ClosedAssembly | None = None
@@ -301,6 +342,8 @@ class PinocchioPlant(PlantBase):
         self._theta_dot = np.zeros(9) if theta_dot is None else np.array(theta_dot, dtype=float).reshape(9)
         self._assembly.update(self._theta)
         self._terms = None
+        if self._stage_dyn is not None:
+            self._end_stage()
         self.t = 0.0
 
     def _terms_now(self):
@@ -310,12 +353,38 @@ class PinocchioPlant(PlantBase):
             self._terms = self.dyn.evaluate(self._assembly.q, self._theta_dot)
         return self._terms
 
+    def _end_stage(self) -> None:
+        """The stage at the current (assembled) state with zero torque: its terms serve the next
+        step's first stage, the twist and the energy; its residual is the loop drift (above 1e-10 m
+        Newton polishes q and the stage is evaluated again there)."""
+        dyn = self._stage_dyn
+        dyn.stage(self._assembly.q, self._theta_dot, self._zero_tau, None, jacobian=True)
+        if self._assembly.check(dyn.residual):
+            dyn.stage(self._assembly.q, self._theta_dot, self._zero_tau, None, jacobian=True)
+        self._stage_terms = dyn.stage_terms()
+
+    def _step_compiled(self, tau_s: np.ndarray, wrench) -> None:
+        """RK4 on the compiled route: stage 1 from the kept terms, stages 2-4 by
+        ``ActuatedDynamics.stage``; after each stage one kernel (:func:`_rk4_advance`) does the
+        RK4 bookkeeping and assembles the next stage's configuration."""
+        h, fr, dyn, asm = self.dt, self.friction, self._stage_dyn, self._assembly
+        X, q, p, Q, C, idx = self._X, asm.q, asm.p, asm.Q, asm.fk._consts, asm._idx
+        X[0] = self._theta
+        X[1] = self._theta_dot
+        X[5] = self._theta_dot
+        a = dyn.terms_acceleration(self._stage_terms, tau_s if fr is None else tau_s - fr.torque(X[5]), wrench)
+        for s in (1, 2, 3, 4):
+            if s > 1:
+                a = dyn.stage(q, X[5], tau_s if fr is None else tau_s - fr.torque(X[5]), wrench)
+            status, leg, it = _rk4_advance(X, a, s, h, p, Q, C, q, idx)
+            if status:
+                asm.fail(status, leg)
+            asm.fk.iterations = it
+        self._theta, self._theta_dot = X[0].copy(), X[1].copy()
+        self._end_stage()
+        self.t += h
+
     def _accel(self, theta: np.ndarray, theta_dot: np.ndarray, tau: np.ndarray, wrench, terms=None) -> np.ndarray:
-        if terms is None and self._stage is not None:
-            q = self._assembly.update(theta, check=False)
-            if self.friction is not None:
-                tau = tau - self.friction.torque(theta_dot)
-            return self._stage(q, theta_dot, tau, wrench)
         if terms is None:
             q = self._assembly.update(theta, check=False)
             terms = self.dyn.evaluate(q, theta_dot)
@@ -342,6 +411,8 @@ class PinocchioPlant(PlantBase):
             raise RuntimeError("call reset(q) before step()")
         tau_s = self._saturate(tau)
         wrench = self._checked_wrench(wrench)
+        if self._stage_dyn is not None:
+            return self._step_compiled(tau_s, wrench)
         h = self.dt
         x, v = self._theta, self._theta_dot
         a1 = self._accel(x, v, tau_s, wrench, self._terms_now())
@@ -378,6 +449,9 @@ class PinocchioPlant(PlantBase):
 
     def platform_twist(self) -> np.ndarray:
         """(6,) [p' (m/s); omega (rad/s)] of the platform frame, base axes."""
+        if self._stage_terms is not None:
+            _, _, G, Jp = self._stage_terms
+            return Jp @ (G @ self._theta_dot)
         return self._platform_jacobian(self._assembly.q) @ (self._terms_now().G @ self._theta_dot)
 
     def beta(self) -> np.ndarray:
@@ -395,5 +469,5 @@ class PinocchioPlant(PlantBase):
 
     def kinetic_energy(self) -> float:
         """1/2 theta'^T M_a theta' (J)."""
-        M = self._terms_now().M
+        M = self._stage_terms[0] if self._stage_terms is not None else self._terms_now().M
         return 0.5 * float(self._theta_dot @ M @ self._theta_dot)
