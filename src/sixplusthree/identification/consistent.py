@@ -34,6 +34,8 @@ from .regressor import ParameterLayout
 
 #: weight of the prior against the base parameters' standard deviations (see the module doc)
 PRIOR_WEIGHT = 1e-2
+#: the prior's weight on the parameters the torques do not see at all (see consistent_parameters)
+UNSEEN_WEIGHT = 1.0
 #: iterations of the consistent least squares (about 12 s on the prototype; the base parameters'
 #: misfit is then within 4 standard deviations)
 MAX_EVALUATIONS = 200
@@ -171,6 +173,13 @@ def consistent_parameters(layout: ParameterLayout, base: BaseParameters, beta: n
         b0 = base.from_full(pi0)
         return ConsistentSet(pi0, b0, float(np.sqrt(np.mean((U @ (b0 - beta)) ** 2))), 0)
     friction = pi0[rot.stop :]
+    # a parameter the torques do not see at all (a dependent one with no share in any base
+    # parameter, e.g. the mass of link i1 on its fixed axis) is held to the prior 100 times harder:
+    # with the light weight alone the optimiser grew such masses (60 kg) to make a body consistent
+    seen = np.ones(layout.n, dtype=bool)
+    Km = np.abs(base.K).max(axis=0) if base.K.size else np.zeros(0)
+    seen[base.dependent[Km <= 1e-12]] = False
+    weight = np.where(seen, prior_weight, UNSEEN_WEIGHT)[: rot.stop]
 
     def full(x):
         pi = prior.copy()
@@ -186,14 +195,14 @@ def consistent_parameters(layout: ParameterLayout, base: BaseParameters, beta: n
 
     def residual(x):
         pi = full(x)
-        return np.concatenate([M @ pi[:n] + const, prior_weight * (pi[:n] - prior[:n]) / scale[:n]])
+        return np.concatenate([M @ pi[:n] + const, weight * (pi[:n] - prior[:n]) / scale[:n]])
 
     def jacobian(x):
         D = np.zeros((n, n))
         for b in range(nb):
             D[10 * b : 10 * b + 10, 10 * b : 10 * b + 10] = theta_jacobian(x[10 * b : 10 * b + 10])
         D[rot, rot] = np.diag(np.exp(x[10 * nb :]))
-        return np.vstack([M @ D, prior_weight * D / scale[:n, None]])
+        return np.vstack([M @ D, (weight / scale[:n])[:, None] * D])
 
     def inside(p, floor=1e-6):
         w, V = np.linalg.eigh(pseudo_inertia(p))
