@@ -23,6 +23,7 @@ WITHOUT_EXAMPLE = {
     "load_parameters", "RobotParameters", "RobotGeometry",
     "FeasibilityChecker", "FeasibilityResult", "ActuatedDynamics", "reflected_inertia", "perceived_mass_kg",
     "PinocchioPlant", "Friction", "PositionController", "CollaborativeController", "ControllerOptions",
+    "EstimateOptions",
 }
 
 

@@ -17,7 +17,8 @@ The analyses: ``FeasibilityChecker`` (many poses), ``ActuatedDynamics`` and
 ``reflected_inertia`` (model/data style), ``translational_workspace`` /
 ``orientational_workspace``, ``PinocchioPlant`` with ``PositionController`` /
 ``CollaborativeController``, ``calibrate_kinematics`` / ``kinematic_errors`` /
-``simulated_calibration`` (kinematic calibration), and ``run_study`` for any study of the subpackages
+``simulated_calibration`` (kinematic calibration), ``identify_dynamics`` (dynamic
+identification), and ``run_study`` for any study of the subpackages
 (``workspace``, ``singularity``, ``dynamics``, ``control``, ``export``, ``sweep``, ``view``,
 ``report``). Errors: one module, :mod:`sixplusthree.errors`.
 """
@@ -87,6 +88,9 @@ _API = {
     "simulated_calibration": "sixplusthree.api",
     "calibrate_kinematics": "sixplusthree.api",
     "kinematic_errors": "sixplusthree.api",
+    # dynamic identification (masses, inertias, friction from motor logs)
+    "identify_dynamics": "sixplusthree.api",
+    "EstimateOptions": "sixplusthree.identification.estimate",
     # errors (one module)
     "SixPlusThreeError": "sixplusthree.errors",
     "InputError": "sixplusthree.errors",

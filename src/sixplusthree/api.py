@@ -362,3 +362,39 @@ def kinematic_errors(robot: Robot, measurements) -> dict[str, float]:
 
     meas = measurements if isinstance(measurements, Measurements) else read_measurements(measurements)
     return evaluate(robot.geometry, meas, beta_limits=robot.params.redundancy.beta_limits).summary()
+
+
+def identify_dynamics(robot: Robot, log, options=None):
+    """The base inertial parameters and motor friction of ``robot`` from a motor log
+    (``sixplusthree identify estimate``, without the files): the closed-loop regressor
+    tau_a = G^T Y(q, v, a) pi plus Coulomb and viscous friction, its base parameters by QR, the
+    encoder angles filtered and differentiated (zero-phase), weighted least squares. ``log``: a
+    log CSV path (``t_s``, nine ``theta_*_rad``, nine ``tau_*_nm``; checked as the command checks
+    it) or a :class:`~sixplusthree.identification.log.MotorLog`; ``options`` an
+    :class:`~sixplusthree.identification.estimate.EstimateOptions` (cut-offs in Hz). Returns the
+    :class:`~sixplusthree.identification.estimate.Estimate`: ``names``, ``beta`` (base parameters,
+    SI), ``std``, ``residual_rms_nm`` (N m per motor), ``condition_number``.
+
+    Example (a noise-free log of the exact model, 2 s at 500 Hz around the reference pose: the
+    fit leaves no torque residual; about 15 s):
+
+    >>> from sixplusthree.identification.synthetic import synthetic_log
+    >>> robot = s3.load_robot("prototype")
+    >>> t = np.arange(0.0, 2.0, 1 / 500)
+    >>> w = 2 * np.pi * np.array([0.5, 0.7, 0.9, 0.6, 0.8, 1.0, 0.55, 0.75, 0.95])   # rad/s
+    >>> th = s3.inverse_kinematics(robot, [0, 0, 0.35]) + 0.1 * np.sin(np.outer(t, w))
+    >>> log, _ = synthetic_log(robot, t, th, 0.1 * w * np.cos(np.outer(t, w)), -0.1 * w**2 * np.sin(np.outer(t, w)),
+    ...                        coulomb=0.1, viscous=0.02)
+    >>> opts = s3.EstimateOptions(differentiation_cutoff_hz=100.0, zero_order_hold=False)
+    >>> est = s3.identify_dynamics(robot, log, opts)
+    >>> len(est.names), est.residual_rms_overall_nm < 1e-9
+    (112, True)
+    """
+    from .identification.base import base_from_random_states
+    from .identification.estimate import EstimateOptions, estimate
+    from .identification.log import MotorLog, read_log
+    from .identification.regressor import ClosedLoopRegressor
+
+    motor_log = log if isinstance(log, MotorLog) else read_log(log)
+    regressor = ClosedLoopRegressor(robot)
+    return estimate(robot, motor_log, base_from_random_states(regressor), options or EstimateOptions(), regressor)
