@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import add_params_argument, bounded_int, finite
+from .common import add_params_argument, bounded_int, finite, run_study_command
 
 
 def register(sub) -> None:
@@ -134,7 +134,9 @@ def run_simulate(args) -> int:
         robot, R, _ = _robot_and_base(args)
         names = R.layout.names()
         if args.truth:
-            pi = _read_truth(args.truth, names)
+            from ..identification.study import truth_vector
+
+            pi = truth_vector(_read_truth(args.truth), names, f"--truth {str(args.truth)!r}")
         else:
             pi = meas.perturbed_parameters(robot, args.spread, args.seed)
         truth_robot = meas.robot_with_parameters(robot, pi)
@@ -159,8 +161,8 @@ def run_simulate(args) -> int:
     return 0
 
 
-def _read_truth(path, names):
-    import numpy as np
+def _read_truth(path) -> dict:
+    """{name: value} (SI) of the ``parameters`` of a truth.yaml of ``identify simulate``."""
     import yaml
 
     from ..errors import InputError
@@ -169,152 +171,41 @@ def _read_truth(path, names):
         with open(path, "rb") as f:
             d = yaml.safe_load(f.read(8 * 1024 * 1024).decode("utf-8"))
         par = d["parameters"]
-        return np.array([float(par[n]) for n in names])
+        return {str(n): float(v) for n, v in par.items()}
     except OSError as exc:
         raise InputError(f"--truth {str(path)!r}: cannot read ({exc.strerror or exc})") from None
     except (KeyError, TypeError, ValueError, AttributeError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise InputError(f"--truth {str(path)!r}: not a truth.yaml of this parameter set ({type(exc).__name__}: {str(exc)[:80]})") from None
 
 
-def _figures(est, data, pred, base):
-    import numpy as np
-    from matplotlib.figure import Figure
-
-    figs = {}
-    fig = Figure(figsize=(12, 8))
-    for k in range(9):
-        ax = fig.add_subplot(3, 3, k + 1)
-        ax.plot(data.t, data.tau[:, k], lw=1.0, label="measured (filtered)")
-        ax.plot(data.t, pred[:, k], lw=0.8, ls="--", label="predicted")
-        ax.set_title(f"motor {k // 3 + 1}{k % 3 + 1}")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("N m")
-    fig.axes[0].legend(fontsize=7)
-    fig.tight_layout()
-    figs["torques.png"] = fig
-    fig = Figure(figsize=(12, 5))
-    ax = fig.add_subplot(1, 1, 1)
-    from ..identification.parameter_set import IDENTIFIABLE_REL_STD
-
-    rel = np.abs(est.std) / np.maximum(np.abs(est.beta), 1e-300)
-    ax.bar(np.arange(len(est.beta)), est.beta, yerr=3 * est.std, color=np.where(rel <= IDENTIFIABLE_REL_STD, "C0", "C3"))
-    ax.set_xlabel("base parameter (row of base_parameters.csv)")
-    ax.set_ylabel(f"value (SI), error bars 3 sigma; blue: identifiable (sigma <= {IDENTIFIABLE_REL_STD:.1%})")
-    fig.tight_layout()
-    figs["parameters.png"] = fig
-    return figs
-
-
 def run_estimate(args) -> int:
-    """``sixplusthree identify estimate``: read a log, estimate the base parameters and friction by
-    weighted least squares, make a physically consistent parameter set of them and write it with
-    the torque residuals (N m), the recovery errors (with ``--truth``) and figures; returns 0."""
-    import time
-
-    import numpy as np
-    import yaml
-
-    from ..dynamics.grids import translational_grid
-    from ..identification.consistent import consistent_parameters
-    from ..identification.estimate import EstimateOptions, gravity_torques, regression_data, solve
+    """``sixplusthree identify estimate``: read the logs and the truth, then the estimate study
+    (:data:`sixplusthree.identification.study.ESTIMATE`: base parameters and friction by weighted
+    least squares, the physically consistent identified set, the validation residual and, with
+    ``--truth``, the recovery errors and figures); returns 0."""
+    from ..identification.estimate import EstimateOptions
     from ..identification.log import read_log
-    from ..identification.parameter_set import IDENTIFIABLE_REL_STD, identified_document
-    from ..identification.regressor import parameter_vector
-    from ..io import OutputSet, csv_table, json_bytes, png_bytes
+    from ..identification.study import ESTIMATE, EstimateStudyOptions
 
     finite("--cutoff-hz", [args.cutoff_hz])
     finite("--regression-rate-hz", [args.regression_rate_hz])
     finite("--differentiation-cutoff-hz", [args.differentiation_cutoff_hz])
-    opts = EstimateOptions(cutoff_hz=args.cutoff_hz, differentiation_cutoff_hz=args.differentiation_cutoff_hz,
-                           regression_rate_hz=args.regression_rate_hz)
-    opts.validate()
+    eo = EstimateOptions(cutoff_hz=args.cutoff_hz, differentiation_cutoff_hz=args.differentiation_cutoff_hz,
+                         regression_rate_hz=args.regression_rate_hz)
+    eo.validate()
     log = read_log(args.log)
     vlog = read_log(args.validation_log, "--validation-log") if args.validation_log else None
-    with OutputSet.directory(args.out, kind="identify.estimate", command=sys.argv) as o:
-        robot, R, base = _robot_and_base(args)
-        t0 = time.perf_counter()
-        data = regression_data(robot, log, base, opts, R)
-        est = solve(data, base.names(), opts.weighted)
-        seconds = time.perf_counter() - t0
-        pred = (data.W @ est.beta).reshape(-1, 9)
-        prior_pi = parameter_vector(R.model, robot, 0.0, 0.0)
-        prior = base.from_full(prior_pi)
-        cset = consistent_parameters(R.layout, base, est.beta, est.cov, prior_pi)
-        rel_std = est.std / np.maximum(np.abs(est.beta), 1e-300)
-        ident = rel_std <= IDENTIFIABLE_REL_STD
-        summary = {
-            "base_parameters": base.rank,
-            "identifiable_base_parameters": int(ident.sum()),
-            "samples": est.samples,
-            "condition_number": est.condition_number,
-            "torque_residual_rms_nm": {"per_motor": est.residual_rms_nm.tolist(), "overall": est.residual_rms_overall_nm},
-            "estimation_time_s": seconds,
-            "cutoff_hz": opts.cutoff_hz,
-            "differentiation_cutoff_hz": opts.differentiation_cutoff_hz,
-            "physical_consistency": "log-Cholesky parametrisation of every body's pseudo-inertia",
-            "consistent_misfit_rms": cset.misfit_rms,
-        }
-        vdata = None
-        if vlog is not None:
-            vdata = regression_data(robot, vlog, base, opts, R)
-            # the identified (consistent) set's prediction: the model a user loads
-            v = np.sqrt(np.mean((vdata.tau - (vdata.W @ base.from_full(cset.pi)).reshape(-1, 9)) ** 2, axis=0))
-            summary["validation_torque_residual_rms_nm"] = {"per_motor": v.tolist(), "overall": float(np.sqrt(np.mean(v**2)))}
-        rows = None
-        if args.truth:
-            pi = _read_truth(args.truth, R.layout.names())
-            bt = base.from_full(pi)
-            # the noise level as the estimator sees it: the truth's residual on the filtered log
-            summary["noise_rms_nm"] = float(np.sqrt(np.mean((data.tau.reshape(-1) - data.W @ bt) ** 2)))
-            if vdata is not None:
-                summary["validation_noise_rms_nm"] = float(np.sqrt(np.mean((vdata.tau.reshape(-1) - vdata.W @ bt) ** 2)))
-            err = np.abs(est.beta - bt)
-            rel = err / np.maximum(np.abs(bt), 1e-300)
-            summary["base_parameter_error_rel_max"] = float(rel[ident].max()) if ident.any() else None
-            summary["base_parameter_error_std_max"] = float(np.max(err / np.maximum(est.std, 1e-300)))
-            summary["base_parameter_error_std_median"] = float(np.median(err / np.maximum(est.std, 1e-300)))
-            grid = translational_grid(robot, 0.1)
-            qs = grid.q[grid.ok]
-            full_beta = base.from_full(cset.pi)
-            dg = gravity_torques(R, base, full_beta, qs) - gravity_torques(R, base, bt, qs)
-            summary["gravity_grid_poses"] = len(qs)
-            summary["gravity_torque_error_max_nm"] = float(np.abs(dg).max())
-            summary["gravity_torque_error_rms_nm"] = float(np.sqrt(np.mean(dg**2)))
-            rows = {"name": est.names, "truth": bt, "estimate": est.beta, "std": est.std, "error_rel": rel,
-                    "error_std": err / np.maximum(est.std, 1e-300), "identifiable": ident.astype(int)}
-        doc = identified_document(args.params, R.layout, base, est, cset.pi, prior_pi, str(args.log))
-        o.write("identified.yaml", yaml.safe_dump(doc, sort_keys=False, width=100000).encode())
-        base_rows = {"name": est.names, "estimate": est.beta, "std": est.std, "prior": prior}
-        o.write("base_parameters.csv", csv_table(rows or base_rows, fmt=".10g"))
-        for name, fig in _figures(est, data, pred, base).items():
-            o.write(name, png_bytes(fig))
-        lines = ["# Dynamic identification", "",
-                 f"- log: {len(log)} samples, {est.samples} rows per motor used (differentiation filter "
-                 f"{opts.differentiation_cutoff_hz:g} Hz, parallel filter {opts.cutoff_hz:g} Hz, rows at "
-                 f"{opts.regression_rate_hz:g} Hz)",
-                 f"- base parameters: {base.rank}, identifiable (relative standard deviation <= "
-                 f"{IDENTIFIABLE_REL_STD:.1%}): {int(ident.sum())}; condition number (unit-norm columns) {est.condition_number:.4g}",
-                 f"- torque residual RMS {est.residual_rms_overall_nm:.4g} N m",
-                 "- physical consistency: log-Cholesky parametrisation of every body's pseudo-inertia; the consistent set "
-                 f"differs from the estimate by {cset.misfit_rms:.3g} (RMS of the whitened difference of the base parameters)"]
-        for k in ("validation_torque_residual_rms_nm",):
-            if k in summary:
-                lines.append(f"- validation torque residual RMS {summary[k]['overall']:.4g} N m")
-        for k, label in (("noise_rms_nm", "noise level (truth's residual) N m"), ("base_parameter_error_rel_max",
-                         "largest relative error of an identifiable base parameter"),
-                         ("base_parameter_error_std_max", "largest error of any base parameter, standard deviations"),
-                         ("gravity_torque_error_max_nm", "largest gravity-torque error over the grid, N m")):
-            if summary.get(k) is not None:
-                lines.append(f"- {label}: {summary[k]:.4g}")
-        lines += ["", "![torques](torques.png)", "", "![parameters](parameters.png)", ""]
-        o.write("report.md", "\n".join(lines).encode())
-        o.write("summary.json", json_bytes(summary))
-    print(f"base parameters   {base.rank} ({int(ident.sum())} identifiable), condition number {est.condition_number:.4g}")
-    print(f"torque residual   RMS {est.residual_rms_overall_nm:.4g} N m")
-    if "validation_torque_residual_rms_nm" in summary:
-        print(f"validation        RMS {summary['validation_torque_residual_rms_nm']['overall']:.4g} N m")
-    if summary.get("base_parameter_error_rel_max") is not None:
-        print(f"recovery          max relative error {summary['base_parameter_error_rel_max']:.3g} (identifiable), "
-              f"max {summary['base_parameter_error_std_max']:.3g} standard deviations (all)")
+    truth = _read_truth(args.truth) if args.truth else None
+    opts = EstimateStudyOptions(log=log, params=str(args.params), validation_log=vlog, truth=truth, truth_name=str(args.truth), estimate=eo,
+                                log_name=str(args.log))
+    s = run_study_command(args, ESTIMATE, opts)
+    print(f"base parameters   {s['base_parameters']} ({s['identifiable_base_parameters']} identifiable), "
+          f"condition number {s['condition_number']:.4g}")
+    print(f"torque residual   RMS {s['torque_residual_rms_nm']['overall']:.4g} N m")
+    if "validation_torque_residual_rms_nm" in s:
+        print(f"validation        RMS {s['validation_torque_residual_rms_nm']['overall']:.4g} N m")
+    if s.get("base_parameter_error_rel_max") is not None:
+        print(f"recovery          max relative error {s['base_parameter_error_rel_max']:.3g} (identifiable), "
+              f"max {s['base_parameter_error_std_max']:.3g} standard deviations (all)")
     print(f"wrote {args.out}")
     return 0
