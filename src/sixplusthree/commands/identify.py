@@ -6,8 +6,6 @@ The parser imports nothing heavy: every handler imports Pinocchio, SciPy and mat
 
 from __future__ import annotations
 
-import sys
-
 from .common import add_params_argument, bounded_int, finite, run_study_command
 
 
@@ -54,110 +52,42 @@ def register(sub) -> None:
     e.set_defaults(handler=run_estimate)
 
 
-def _robot_and_base(args):
-    from ..identification.base import base_from_random_states
-    from ..identification.regressor import ClosedLoopRegressor
-    from ..model.loading import load_robot
-    from ..parameters import load_parameters
-
-    robot = load_robot(load_parameters(args.params))
-    R = ClosedLoopRegressor(robot)
-    return robot, R, base_from_random_states(R)
-
-
 def run_plan(args) -> int:
-    """``sixplusthree identify plan``: check the flags, design the excitation trajectory of small
-    condition number and write ``trajectory.csv`` and its summary; returns 0."""
-    import numpy as np
-
-    from ..errors import InputError
-    from ..identification.excitation import motor_angles
-    from ..identification.log import THETA_COLUMNS
-    from ..identification.plan import PlanOptions, plan_excitation
-    from ..io import OutputSet, csv_table, json_bytes
+    """``sixplusthree identify plan``: check the flags, then the plan study
+    (:data:`sixplusthree.identification.study.PLAN`: the excitation of small condition number,
+    ``trajectory.csv`` and ``random_trajectory.csv``); returns 0."""
+    from ..identification.plan import PlanOptions
+    from ..identification.study import PLAN, PlanStudyOptions
 
     finite("--duration", [args.duration])
     finite("--rate-hz", [args.rate_hz])
-    if not 100.0 <= args.rate_hz <= 10000.0:
-        raise InputError(f"--rate-hz {args.rate_hz:g}: allowed [100, 10000] Hz")
     finite("--fundamental-hz", [args.fundamental_hz])
-    opts = PlanOptions(duration_s=args.duration, candidates=args.candidates, samples=args.samples, seed=args.seed,
-                       fundamental_target_hz=args.fundamental_hz)
-    opts.validate()
-    with OutputSet.directory(args.out, kind="identify.plan", command=sys.argv) as o:
-        robot, R, base = _robot_and_base(args)
-        plan = plan_excitation(robot, base, opts, R)
-        t = np.arange(int(round(args.duration * args.rate_hz))) / args.rate_hz
-        # the plan, and the random feasible candidate (the baseline; a second log for validation)
-        for name, cand in (("trajectory.csv", plan.best), ("random_trajectory.csv", plan.random)):
-            theta, _, ok = motor_angles(robot, cand.trajectory.evaluate(t)[0])
-            if not ok.all():
-                raise InputError(f"the {name[:-4].replace('_', ' ')} leaves the IK at t = {t[int(np.argmin(ok))]:.4f} s; use another --seed")
-            cols = {"t_s": t} | {c: theta[:, k] for k, c in enumerate(THETA_COLUMNS)}
-            o.write(name, csv_table(cols, fmt=".17g"))
-        summary = {
-            "condition_number": plan.best.condition_number,
-            "random_condition_number": plan.random.condition_number,
-            "candidates": len(plan.candidates),
-            "feasible_candidates": sum(c.feasible for c in plan.candidates),
-            "base_parameters": base.rank,
-            "fundamental_hz": opts.fundamental_hz,
-            "harmonics": opts.harmonics,
-            "duration_s": float(args.duration),
-            "rate_hz": float(args.rate_hz),
-        }
-        o.write("summary.json", json_bytes(summary))
-    print(f"condition number  {summary['condition_number']:.4g} (random feasible: {summary['random_condition_number']:.4g}), "
-          f"{summary['feasible_candidates']}/{summary['candidates']} candidates feasible")
+    opts = PlanStudyOptions(plan=PlanOptions(duration_s=args.duration, candidates=args.candidates, samples=args.samples,
+                                             seed=args.seed, fundamental_target_hz=args.fundamental_hz),
+                            rate_hz=args.rate_hz)
+    s = run_study_command(args, PLAN, opts)
+    print(f"condition number  {s['condition_number']:.4g} (random feasible: {s['random_condition_number']:.4g}), "
+          f"{s['feasible_candidates']}/{s['candidates']} candidates feasible")
     print(f"wrote {args.out}")
     return 0
 
 
 def run_simulate(args) -> int:
-    """``sixplusthree identify simulate``: the motor-torque log of a trajectory on a robot with
-    perturbed (known) parameters, written with the true parameters beside it; returns 0."""
-    import yaml
-
-    from ..errors import InputError
-    from ..identification import measurement as meas
-    from ..identification.controlled import controlled_log
+    """``sixplusthree identify simulate``: the simulate study
+    (:data:`sixplusthree.identification.study.SIMULATE`: the motor-torque log of a trajectory on
+    a robot with perturbed, known parameters, the true parameters beside it); returns 0."""
     from ..identification.log import read_trajectory
-    from ..identification.parameter_set import dynamics_document
-    from ..identification.regressor import COULOMB_SMOOTHING
-    from ..io import OutputSet, json_bytes
+    from ..identification.study import SIMULATE, SimulateStudyOptions
 
     finite("--spread", [args.spread])
-    if not 0.0 <= args.spread < 1.0:
-        raise InputError(f"--spread {args.spread:g}: allowed [0, 1)")
+    SimulateStudyOptions(trajectory=None, spread=args.spread).validate()  # before reading the trajectory
     t, theta = read_trajectory(args.trajectory)
-    with OutputSet.directory(args.out, kind="identify.simulate", command=sys.argv) as o:
-        robot, R, _ = _robot_and_base(args)
-        names = R.layout.names()
-        if args.truth:
-            from ..identification.study import truth_vector
-
-            pi = truth_vector(_read_truth(args.truth), names, f"--truth {str(args.truth)!r}")
-        else:
-            pi = meas.perturbed_parameters(robot, args.spread, args.seed)
-        truth_robot = meas.robot_with_parameters(robot, pi)
-        log, extras = controlled_log(robot, truth_robot, pi, t, theta, noise=not args.noise_free, seed=args.seed + 1)
-        noise = 0.0 if args.noise_free else meas.CURRENT_NOISE_A * meas.TORQUE_CONSTANT
-        o.write("log.csv", log.csv())
-        truth = {"parameters": {n: float(v) for n, v in zip(names, pi, strict=True)},
-                 "coulomb_smoothing_rad_s": COULOMB_SMOOTHING,
-                 "noise": {"torque_std_nm": noise, "current_std_a": 0.0 if args.noise_free else meas.CURRENT_NOISE_A,
-                           "torque_constant_nm_a": meas.TORQUE_CONSTANT,
-                           "encoder_counts": 0 if args.noise_free else int(robot.params.motor.encoder_counts)}}
-        o.write("truth.yaml", yaml.safe_dump(truth, sort_keys=False).encode())
-        # the truth as a loadable parameter set too (compare any study on it with the identified set)
-        tdoc = dynamics_document(args.params, R.layout, pi, "truth", "The simulated true dynamics of identify simulate.")
-        tdoc["sources"].update({f"dynamics.{n}": "simulated truth (identify simulate)" for n in names})
-        o.write("truth_set.yaml", yaml.safe_dump(tdoc, sort_keys=False, width=100000).encode())
-        o.write("summary.json", json_bytes({"samples": len(log), "duration_s": float(t[-1] - t[0]), "noise_rms_nm": noise,
-                                            "tracking_error_max_rad": extras["tracking_error_max_rad"],
-                                            "saturated_samples": extras["saturated_samples"]}))
-    print(f"wrote {args.out}: {len(log)} samples through the position controller and the plant "
-          f"(tracking error max {extras['tracking_error_max_rad']:.3g} rad)")
+    truth = _read_truth(args.truth) if args.truth else None
+    opts = SimulateStudyOptions(trajectory=(t, theta), params=str(args.params), truth=truth, truth_name=str(args.truth),
+                                spread=args.spread, seed=args.seed, noise_free=args.noise_free)
+    s = run_study_command(args, SIMULATE, opts)
+    print(f"wrote {args.out}: {s['samples']} samples through the position controller and the plant "
+          f"(tracking error max {s['tracking_error_max_rad']:.3g} rad)")
     return 0
 
 

@@ -218,3 +218,185 @@ def write(res: EstimateStudyResult, out) -> None:
 
 
 ESTIMATE = Study("identify.estimate", "Dynamic identification from a motor log (Sec. X-B)", EstimateStudyOptions, compute, write)
+
+
+# ------------------------------------------------------------------------- the excitation plan
+@dataclass(frozen=True)
+class PlanStudyOptions:
+    """The excitation design's options (:class:`~.plan.PlanOptions`) and the rate (Hz) at which
+    ``trajectory.csv`` (and ``random_trajectory.csv``, the random feasible candidate: a baseline
+    and a second log for validation) sample the motor angles."""
+
+    plan: Any = None  # PlanOptions (None: the defaults)
+    rate_hz: float = 2000.0
+
+    def validate(self) -> None:
+        """The plan's options and the rate in [100, 10000] Hz (InputError naming the flag)."""
+        from ..errors import InputError
+
+        if not (np.isfinite(self.rate_hz) and 100.0 <= self.rate_hz <= 10000.0):
+            raise InputError(f"--rate-hz {self.rate_hz:g}: allowed [100, 10000] Hz")
+        self.plan_options().validate()
+
+    def plan_options(self):
+        """The :class:`~.plan.PlanOptions` (the defaults when none were given)."""
+        from .plan import PlanOptions
+
+        return self.plan if self.plan is not None else PlanOptions()
+
+
+@dataclass
+class PlanStudyResult:
+    """The plan, its base parameters and the sampled motor angles of the two trajectories."""
+
+    options: PlanStudyOptions
+    plan: Any  # Plan
+    base_rank: int
+    t: np.ndarray  # (N,) s
+    trajectories: dict  # file name -> (N, 9) motor angles, rad
+
+    def summary(self) -> dict:
+        """condition_number (planned), random_condition_number, candidates, feasible_candidates,
+        base_parameters, fundamental_hz, harmonics, duration_s, rate_hz."""
+        po = self.options.plan_options()
+        return {"condition_number": self.plan.best.condition_number,
+                "random_condition_number": self.plan.random.condition_number,
+                "candidates": len(self.plan.candidates),
+                "feasible_candidates": sum(c.feasible for c in self.plan.candidates),
+                "base_parameters": self.base_rank,
+                "fundamental_hz": po.fundamental_hz,
+                "harmonics": po.harmonics,
+                "duration_s": float(po.duration_s),
+                "rate_hz": float(self.options.rate_hz)}
+
+
+def compute_plan(robot: Robot, options: PlanStudyOptions, progress: bool = False) -> PlanStudyResult:
+    """Design the excitation (:func:`~.plan.plan_excitation`) and sample the planned and the
+    random trajectory at the rate; InputError when one leaves the IK."""
+    from ..errors import InputError
+    from .base import base_from_random_states
+    from .excitation import motor_angles
+    from .plan import plan_excitation
+    from .regressor import ClosedLoopRegressor
+
+    po = options.plan_options()
+    R = ClosedLoopRegressor(robot)
+    base = base_from_random_states(R)
+    plan = plan_excitation(robot, base, po, R)
+    t = np.arange(int(round(po.duration_s * options.rate_hz))) / options.rate_hz
+    trajectories = {}
+    for name, cand in (("trajectory.csv", plan.best), ("random_trajectory.csv", plan.random)):
+        theta, _, ok = motor_angles(robot, cand.trajectory.evaluate(t)[0])
+        if not ok.all():
+            raise InputError(f"the {name[:-4].replace('_', ' ')} leaves the IK at t = {t[int(np.argmin(ok))]:.4f} s; use another --seed")
+        trajectories[name] = theta
+    return PlanStudyResult(options, plan, base.rank, t, trajectories)
+
+
+def write_plan(res: PlanStudyResult, out) -> None:
+    """trajectory.csv and random_trajectory.csv: t_s and the nine motor angles (rad)."""
+    from ..io import csv_table
+    from .log import THETA_COLUMNS
+
+    for name, theta in res.trajectories.items():
+        out.write(name, csv_table({"t_s": res.t} | {c: theta[:, k] for k, c in enumerate(THETA_COLUMNS)}, fmt=".17g"))
+
+
+PLAN = Study("identify.plan", "Excitation trajectory for the dynamic identification", PlanStudyOptions, compute_plan, write_plan)
+
+
+# ------------------------------------------------------------------------- the simulated log
+@dataclass(frozen=True)
+class SimulateStudyOptions:
+    """A motor trajectory ``(t, theta)``: times (N,) s and angles (N, 9) rad, e.g. of ``trajectory.csv``; the
+    truth (a {name: value} mapping of an earlier truth.yaml, or None: each body of the prior
+    scaled by 1 +- ``spread``), the seed, whether the log is noise-free, and the prior's parameter
+    set (name or file) for ``truth_set.yaml``."""
+
+    trajectory: tuple[np.ndarray, np.ndarray]
+    params: str = "prototype"
+    truth: dict[str, float] | None = None
+    truth_name: str = "--truth"
+    spread: float = 0.2
+    seed: int = 0
+    noise_free: bool = False
+
+    def validate(self) -> None:
+        """spread in [0, 1) (InputError naming --spread)."""
+        from ..errors import InputError
+
+        if not (np.isfinite(self.spread) and 0.0 <= self.spread < 1.0):
+            raise InputError(f"--spread {self.spread:g}: allowed [0, 1)")
+
+
+@dataclass
+class SimulateStudyResult:
+    """The measured log, the truth's parameters (regressor layout), the noise and the run's extras."""
+
+    options: SimulateStudyOptions
+    log: MotorLog
+    names: list[str]
+    pi: np.ndarray
+    layout: Any
+    encoder_counts: int
+    extras: dict
+
+    @property
+    def noise_nm(self) -> float:
+        """Standard deviation of the torque noise, N m (current noise times the torque constant)."""
+        from . import measurement as meas
+
+        return 0.0 if self.options.noise_free else meas.CURRENT_NOISE_A * meas.TORQUE_CONSTANT
+
+    def summary(self) -> dict:
+        """samples, duration_s, noise_rms_nm, tracking_error_max_rad, saturated_samples."""
+        t = self.options.trajectory[0]
+        return {"samples": len(self.log), "duration_s": float(t[-1] - t[0]), "noise_rms_nm": self.noise_nm,
+                "tracking_error_max_rad": self.extras["tracking_error_max_rad"],
+                "saturated_samples": self.extras["saturated_samples"]}
+
+
+def compute_simulate(robot: Robot, options: SimulateStudyOptions, progress: bool = False) -> SimulateStudyResult:
+    """The log of the trajectory tracked by the prior's position controller on the plant of the
+    truth (:func:`~.controlled.controlled_log`)."""
+    from . import measurement as meas
+    from .controlled import controlled_log
+    from .regressor import ClosedLoopRegressor
+
+    R = ClosedLoopRegressor(robot)
+    names = R.layout.names()
+    if options.truth is not None:
+        pi = truth_vector(options.truth, names, f"--truth {options.truth_name!r}")
+    else:
+        pi = meas.perturbed_parameters(robot, options.spread, options.seed)
+    truth_robot = meas.robot_with_parameters(robot, pi)
+    t, theta = options.trajectory
+    log, extras = controlled_log(robot, truth_robot, pi, t, theta, noise=not options.noise_free,
+                                 seed=options.seed + 1)
+    counts = 0 if options.noise_free else int(robot.params.motor.encoder_counts)
+    return SimulateStudyResult(options, log, names, pi, R.layout, counts, extras)
+
+
+def write_simulate(res: SimulateStudyResult, out) -> None:
+    """log.csv, truth.yaml (the parameters and the noise model) and truth_set.yaml (the truth as
+    a loadable parameter set)."""
+    import yaml
+
+    from . import measurement as meas
+    from .parameter_set import dynamics_document
+    from .regressor import COULOMB_SMOOTHING
+
+    o = res.options
+    out.write("log.csv", res.log.csv())
+    truth = {"parameters": {n: float(v) for n, v in zip(res.names, res.pi, strict=True)},
+             "coulomb_smoothing_rad_s": COULOMB_SMOOTHING,
+             "noise": {"torque_std_nm": res.noise_nm, "current_std_a": 0.0 if o.noise_free else meas.CURRENT_NOISE_A,
+                       "torque_constant_nm_a": meas.TORQUE_CONSTANT, "encoder_counts": res.encoder_counts}}
+    out.write("truth.yaml", yaml.safe_dump(truth, sort_keys=False).encode())
+    tdoc = dynamics_document(o.params, res.layout, res.pi, "truth", "The simulated true dynamics of identify simulate.")
+    tdoc["sources"].update({f"dynamics.{n}": "simulated truth (identify simulate)" for n in res.names})
+    out.write("truth_set.yaml", yaml.safe_dump(tdoc, sort_keys=False, width=100000).encode())
+
+
+SIMULATE = Study("identify.simulate", "Simulated motor log for the dynamic identification", SimulateStudyOptions,
+                 compute_simulate, write_simulate)
