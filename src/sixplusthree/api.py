@@ -297,21 +297,13 @@ def simulated_calibration(robot: Robot, n_poses: int = 20, seed: int = 0, noise_
     >>> len(meas), meas.readings.shape, abs(truth.per_leg.F_offset[1][0]) < 1e-3
     (4, (4, 9), True)
     """
-    from .calibration import measurements as M
-    from .calibration import poses, sets
-    from .calibration.model import random_truth
-    from .geometry import RobotGeometry
+    from .calibration.simulate import SimulateOptions, compute
 
-    M.check_simulation_inputs(noise_mm, noise_deg, n_poses)
-    params = robot.params
-    dev = random_truth(np.random.default_rng(seed))
-    truth = sets.with_per_leg(params, dev)
-    rng = np.random.default_rng(seed + 1)
-    setup = M.simulated_setup(np.random.default_rng(seed + 1000))
-    P = poses.random_feasible(robot, int(n_poses), rng)
-    counts = params.motor.encoder_counts if quantise else 0
-    meas = M.simulate(RobotGeometry.from_parameters(truth), setup, P.p, P.Q, P.beta, counts, rng,
-                      noise_mm * 1e-3, np.deg2rad(noise_deg), orientation=orientation)
+    opts = SimulateOptions(poses=n_poses, perturb_seed=seed, pose_seed=seed + 1, noise_mm=noise_mm, noise_deg=noise_deg,
+                           quantise=quantise, orientation=orientation)
+    opts.validate()
+    res = compute(robot, opts)
+    truth, meas = res.truth, res.measurements
     return truth, meas
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import add_params_argument, bounded_int
+from .common import add_params_argument, bounded_int, run_study_command
 
 
 def register(sub) -> None:
@@ -69,45 +69,25 @@ def _truth_deviation(path, params):
 
 
 def run_simulate(args) -> int:
-    """``sixplusthree calibrate simulate``: a perturbed true robot and its measurements; returns 0."""
-    import numpy as np
-
-    from ..calibration import measurements as M
-    from ..calibration import model as MO
-    from ..calibration import poses, sets
+    """``sixplusthree calibrate simulate``: the simulate study
+    (:data:`sixplusthree.calibration.simulate.SIMULATE`: a perturbed true robot and its
+    measurements); returns 0."""
+    from ..calibration import poses
+    from ..calibration.simulate import SIMULATE, SimulateOptions
     from ..errors import InputError
-    from ..geometry import RobotGeometry
-    from ..io import OutputSet, json_bytes
-    from ..model.loading import load_robot
     from ..parameters import load_parameters
 
-    M.check_simulation_inputs(args.noise_mm, args.noise_deg, args.poses)
     if (args.poses is None) == (args.poses_file is None):
         raise InputError("give --poses N (random feasible poses) or --poses-file FILE (of 'calibrate plan'), one of them")
+    SimulateOptions(poses=args.poses or 4, noise_mm=args.noise_mm, noise_deg=args.noise_deg).validate()
     planned = poses.read_poses(args.poses_file) if args.poses_file else None
-    params = load_parameters(args.params)
-    with OutputSet.directory(args.out, kind="calibrate.simulate", command=sys.argv) as o:
-        if args.truth:
-            _, dev = _truth_deviation(args.truth, params)
-        else:
-            dev = MO.random_truth(np.random.default_rng(args.perturb_seed))
-        truth = RobotGeometry.from_parameters(sets.with_per_leg(params, dev))
-        rng = np.random.default_rng(args.pose_seed)
-        setup = M.simulated_setup(np.random.default_rng(args.perturb_seed + 1000))
-        P = planned if planned is not None else poses.random_feasible(load_robot(params), args.poses, rng)
-        counts = 0 if args.no_quantisation else params.motor.encoder_counts
-        meas = M.simulate(truth, setup, P.p, P.Q, P.beta, counts, rng, args.noise_mm * 1e-3,
-                          np.deg2rad(args.noise_deg), orientation=not args.positions_only)
-        o.write("truth.yaml", sets.parameter_text(params, dev, "truth", f"the simulated true robot of {params.name}",
-                                                  f"calibrate simulate: random perturbation, seed {args.perturb_seed}"
-                                                  if not args.truth else f"calibrate simulate: {args.truth}"))
-        o.write("measurements.csv", meas.csv())
-        o.write("poses.csv", P.csv())
-        summary = {"poses_count": len(meas), "noise_m": args.noise_mm * 1e-3, "noise_rad": float(np.deg2rad(args.noise_deg)),
-                   "encoder_counts": int(counts), "positions_only": bool(args.positions_only),
-                   "setup": {MO.unit_name(n): float(v) for n, v in zip(M.SETUP_NAMES, setup.vector, strict=True)}}
-        o.write("summary.json", json_bytes(summary))
-    print(f"wrote {args.out}: {len(meas)} poses")
+    truth = _truth_deviation(args.truth, load_parameters(args.params))[1] if args.truth else None
+    opts = SimulateOptions(poses=planned if planned is not None else args.poses, truth=truth, perturb_seed=args.perturb_seed,
+                           pose_seed=args.pose_seed, noise_mm=args.noise_mm, noise_deg=args.noise_deg,
+                           quantise=not args.no_quantisation, orientation=not args.positions_only,
+                           truth_source=f"calibrate simulate: {args.truth}" if args.truth else "")
+    s = run_study_command(args, SIMULATE, opts)
+    print(f"wrote {args.out}: {s['poses_count']} poses")
     return 0
 
 
