@@ -210,3 +210,32 @@ def test_compiled_legs_and_segments_follow_a_calibrated_geometry(tmp_path):
     ch.compiled = ch.collisions.compiled = False
     b = ch.check_configurations(q)
     assert np.array_equal(a.ok, b.ok) and list(a.failed) == list(b.failed) and 0 < a.ok.sum() < 300
+
+
+def test_rho_limits_use_each_legs_own_link_lengths(tmp_path):
+    """The s2-s7 angle limit as an interval of rho = |S_i - F_i| (what the workspace marches
+    bound) follows each leg's calibrated l2, l3: on 4000 configurations of a perturbed
+    prototype with the elbows spread over a turn, the angle is inside its limits exactly where
+    rho is inside ``rho_limits`` of its leg (with the nominal lengths 166 leg states disagree)."""
+    from sixplusthree.calibration import sets
+    from sixplusthree.model.loading import load_robot
+    from sixplusthree.parameters import load_parameters
+
+    base = load_parameters("prototype")
+    path = tmp_path / "built_robot.yaml"
+    path.write_text(sets.parameter_text(base, sets.random_deviation(np.random.default_rng(7)), "built_robot", "a perturbed prototype",
+                                        "test: random perturbation"))
+    robot = load_robot(path)
+    ch = FeasibilityChecker(robot)
+    assert np.ptp(robot.geometry.legs.l2) > 1e-4  # the legs differ
+    rng = np.random.default_rng(31)
+    q = np.tile(reference_configuration(robot), (4000, 1))
+    q[:, [robot.joint_q_index(f"leg{i}_elbow") for i in (1, 2, 3)]] = rng.uniform(-np.pi, np.pi, (4000, 3))
+    _, _, L = ch.configuration_legs(q)
+    lo, hi = robot.params.limits.s2_s7_angle
+    inside_angle = (L.s2_s7 >= lo) & (L.s2_s7 <= hi)
+    inside_rho = (L.rho >= ch.rho_limits[0]) & (L.rho <= ch.rho_limits[1])
+    assert np.array_equal(inside_angle, inside_rho) and 0.5 < inside_angle.mean() < 0.99
+    g = robot.geometry
+    nominal = np.sqrt(g.l2**2 + g.l3**2 - 2 * g.l2 * g.l3 * np.cos([lo, hi]))
+    assert np.sum(inside_angle != ((L.rho >= nominal[0]) & (L.rho <= nominal[1]))) > 0

@@ -129,12 +129,11 @@ class FeasibilityChecker:
         self.kinematics = TreeKinematics(robot.model)
         self.collisions = CollisionChecker(robot.model, self.gmodel, lim.safety_distance, self.kinematics)
         g = self.geometry
-        # the s2-s7 angle interval as an interval of rho = |S_i - F_i| (law of cosines)
+        # the s2-s7 angle interval as an interval of rho = |S_i - F_i| (law of cosines), per
+        # leg with its own link lengths: (lo (3,), hi (3,)) m
         lo, hi = lim.s2_s7_angle
-        self.rho_limits = (
-            float(np.sqrt(g.l2**2 + g.l3**2 - 2 * g.l2 * g.l3 * np.cos(lo))),
-            float(np.sqrt(g.l2**2 + g.l3**2 - 2 * g.l2 * g.l3 * np.cos(hi))),
-        )
+        l2, l3 = (np.array(v) for v in self.leg_lengths("l2", "l3"))
+        self.rho_limits = (np.sqrt(l2**2 + l3**2 - 2 * l2 * l3 * np.cos(lo)), np.sqrt(l2**2 + l3**2 - 2 * l2 * l3 * np.cos(hi)))
         self.parallelogram = bool(np.isclose(g.l5, g.l2) and np.isclose(g.l6, g.l7))
         #: the compiled leg kernel (:func:`.capsules.leg_quantities`) for tree configurations;
         #: False: joints_from_configuration + :meth:`leg_state` (numpy, the reference)
@@ -147,11 +146,11 @@ class FeasibilityChecker:
                       for i in range(3)], dtype=np.int64),
             np.asarray(robot.redundant_q, dtype=np.int64),
             *(np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (3, 3))) for v in (g.F, g.e1, g.e2_0, g.u_0, g.d)),
-            per_leg(g.phi), *(per_leg(v) for v in self._lengths("l2", "l3", "l7", "l4")),
+            per_leg(g.phi), *(per_leg(v) for v in self.leg_lengths("l2", "l3", "l7", "l4")),
         )
 
     # -------------------------------------------------------------------- leg limits
-    def _lengths(self, *names: str) -> list[np.ndarray]:
+    def leg_lengths(self, *names: str) -> list[np.ndarray]:
         """Per-leg link lengths (3,) m (the geometry's calibrated ``legs``, else its dimensions)."""
         legs = getattr(self.geometry, "legs", None)
         return [np.broadcast_to(np.asarray(getattr(legs if legs is not None else self.geometry, k), dtype=float), (3,)) for k in names]
@@ -164,7 +163,7 @@ class FeasibilityChecker:
         D, _, _ = g.platform_points(p, Q, beta)
         s2 = E - F
         s7 = pts["G"] - E
-        l2, l3 = self._lengths("l2", "l3")
+        l2, l3 = self.leg_lengths("l2", "l3")
         return LegState(
             axis_distance=g.axis_distance(S),
             rho=np.linalg.norm(S - F, axis=-1),

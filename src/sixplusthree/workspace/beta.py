@@ -47,7 +47,7 @@ class OptimisedBeta:
             joints = {k: getattr(ik, k) for k in ("theta1", "theta2", "q_elbow", "theta3", "q_knee")}
             L = ch.leg_state(ik.position, ik.rotation, ik.beta, joints, ik.status == OK)
             sinpsi = np.maximum(np.sin(L.s2_s7), 1e-9)
-            rate = 1.0 / np.maximum(L.axis_distance, 1e-9) + 1.0 / (g.l3 * sinpsi)
+            rate = 1.0 / np.maximum(L.axis_distance, 1e-9) + 1.0 / (ch.leg_lengths("l3")[0] * sinpsi)
             score = np.minimum.reduce([L.axis_distance - lim.min_S_to_axis1, L.rho - rho_lo, rho_hi - L.rho,
                                        (lim.spherical_range - L.spherical) / rate])
             out[:, c, :] = np.where(L.ik_ok, score, -np.inf)

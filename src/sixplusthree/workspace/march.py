@@ -135,26 +135,26 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     (every point of the path is within half a step of such a grid point). ``step`` = 0: the
     stretch must not exceed s1."""
     legs = res.legs
-    g = checker.geometry
     lim = checker.limits
     vS = np.maximum(rates.v_S, 1e-12)
     rho_lo, rho_hi = checker.rho_limits
     half = vS * (0.5 * step)
-    l2l3 = 2 * g.l2 * g.l3
+    l2, l3 = checker.leg_lengths("l2", "l3")  # per leg (3,): the calibrated lengths where given
+    l2l3 = 2 * l2 * l3
     a_lb = np.maximum(np.maximum(legs.axis_distance - vS * s[:, None], lim.min_S_to_axis1 - half), 1e-300)
     r1 = np.clip(legs.rho - vS * s[:, None], rho_lo - half, rho_hi + half)
     r2 = np.clip(legs.rho + vS * s[:, None], rho_lo - half, rho_hi + half)
-    c1 = np.clip((g.l2**2 + g.l3**2 - r1**2) / l2l3, -1, 1)
-    c2 = np.clip((g.l2**2 + g.l3**2 - r2**2) / l2l3, -1, 1)
+    c1 = np.clip((l2**2 + l3**2 - r1**2) / l2l3, -1, 1)
+    c2 = np.clip((l2**2 + l3**2 - r2**2) / l2l3, -1, 1)
     sin_lb = np.minimum(np.sqrt(1 - c1**2), np.sqrt(1 - c2**2))
-    w1, w2, w3 = vS / a_lb, vS / (g.l2 * sin_lb), vS / (g.l3 * sin_lb)
+    w1, w2, w3 = vS / a_lb, vS / (l2 * sin_lb), vS / (l3 * sin_lb)
     o2, o3 = np.maximum(w1, w2), np.maximum(w1, w3)
     if rates.u_S is not None and legs.normal is not None:
         u = rates.u_S[:, None, :]
         grow = vS * s[:, None]
         p1 = np.minimum(w1, (np.abs((u * legs.normal).sum(-1)) + grow * w1) / a_lb)
-        p3 = np.minimum(w3, (np.abs((u * legs.link2).sum(-1)) + grow * o2) / (g.l3 * sin_lb))
-        p2 = np.minimum(w2, (np.abs((u * legs.link3).sum(-1)) + grow * o3) / (g.l2 * sin_lb))
+        p3 = np.minimum(w3, (np.abs((u * legs.link2).sum(-1)) + grow * o2) / (l3 * sin_lb))
+        p2 = np.minimum(w2, (np.abs((u * legs.link3).sum(-1)) + grow * o3) / (l2 * sin_lb))
         o2, o3 = np.minimum(o2, np.hypot(p1, p2)), np.minimum(o3, np.hypot(p1, p3))
         w1, w2, w3 = p1, p2, p3
     return w1, w2, w3, o2, o3
