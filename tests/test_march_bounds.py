@@ -118,3 +118,39 @@ def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, che
     assert checked == ok.size * SAMPLES
     # no pair or piece closed faster than its bound (asserted above); nor are the bounds vacuous
     assert worst > 0.05 and worst_piece > 0.05, (worst, worst_piece)
+
+
+@pytest.mark.skipif(not M.capsules.HAVE_NUMBA, reason="numba not installed: the numpy route is the only one")
+@pytest.mark.parametrize("kind", ["translational", "orientational"])
+def test_compiled_pair_proofs_equal_the_numpy_ones_and_keep_the_rays(robot_paper, monkeypatch, kind):
+    """The compiled per-entry pair proofs (``capsules.pair_clearance_entries``) equal the numpy
+    route of :func:`~sixplusthree.workspace.march.pair_clearance` on every entry of a coarse
+    study (to 1e-12 relative), and the study marched with the numpy proofs gives the same rays
+    (last step, stopping limit, colliding pairs) as with the compiled ones."""
+    from sixplusthree.workspace.orientational import OrientationalOptions
+    from sixplusthree.workspace.orientational import compute as orientational
+    from sixplusthree.workspace.translational import TranslationalOptions
+    from sixplusthree.workspace.translational import compute as translational
+
+    def study():
+        if kind == "translational":
+            return translational(robot_paper, TranslationalOptions(step_m=0.02, step_deg=20.0, jobs=1))
+        return orientational(robot_paper, OrientationalOptions(step_deg=10.0, jobs=1))
+
+    fast = study()
+    original = M.pair_clearance
+    seen = {"entries": 0}
+
+    def numpy_checked(*args, **kw):
+        ref = original(*args, **kw, compiled=False)
+        got = original(*args, **kw, compiled=True)
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=0)
+        seen["entries"] += ref.size
+        return ref
+
+    monkeypatch.setattr(M, "pair_clearance", numpy_checked)
+    ref = study()
+    assert seen["entries"] > 10_000
+    assert np.array_equal(fast.last, ref.last) and list(fast.stopped_by.ravel()) == list(ref.stopped_by.ravel())
+    assert fast.pairs == ref.pairs
+    assert "collision" in set(ref.stopped_by.ravel())

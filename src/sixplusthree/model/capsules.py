@@ -40,7 +40,7 @@ if HAVE_NUMBA:
 else:  # pragma: no cover - exercised where numba is absent
     _inline = jit
 
-__all__ = ["HAVE_NUMBA", "tree_segments", "pair_bounds_dense", "pair_bounds_entries", "leg_quantities"]
+__all__ = ["HAVE_NUMBA", "tree_segments", "pair_bounds_dense", "pair_bounds_entries", "leg_quantities", "pair_clearance_entries"]
 
 
 @_inline
@@ -323,3 +323,84 @@ def leg_quantities(q, iq_root, iq_legs, iq_beta, F, e1, e2_0, u_0, dpl, phi, l2,
             normal[n, i, 0], normal[n, i, 1], normal[n, i, 2] = nx, ny, nz
             link2[n, i, 0], link2[n, i, 1], link2[n, i, 2] = s2x / l2[i], s2y / l2[i], s2z / l2[i]
             link3[n, i, 0], link3[n, i, 1], link3[n, i, 2] = l3x / l3[i], l3y / l3[i], l3z / l3[i]
+
+
+@_inline
+def _nmin(a, b):
+    """np.minimum of two scalars (a NaN wins)."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a < b else b
+
+
+@_inline
+def _nmax(a, b):
+    """np.maximum of two scalars (a NaN wins)."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a > b else b
+
+
+@_inline
+def _frame_rate(A, B, f, r, ga, gb, ra, rb):
+    """Rate bound of a pair in frame f at row r: the speeds A + B reach of its two cylinders."""
+    return (A[f, r, ga] + B[f, r, ga] * ra) + (A[f, r, gb] + B[f, r, gb] * rb)
+
+
+@jit
+def pair_clearance_entries(rows, cols, pos, lower, exact, c, cx, need, has_need, A, B, X, first, second, primary, platform,
+                           cut_first, cut_link3, reach, piece_reach, piece_cuts, radius, start, direction, has_segments,
+                           safety, band, out):
+    """The per-entry part of the workspace march's pair proof (``workspace.march.pair_clearance``,
+    its numpy reference, same formulas and order): for each entry e (feasible row ``rows[e]``,
+    pair ``cols[e]``, distance row ``pos[e]``), out[e] = the stretch (units of the ray parameter)
+    over which the pair stays clear, from its slack (``lower``/``exact``, m) and the rates of the
+    speed tables A + B reach (stretch ``c[row]``; frames world 0, platform 1, leg 2, (3, M, G)),
+    with the cut cylinder's pieces (``piece_cuts``, ``piece_reach``) where the whole proves less
+    than ``need`` (or c), and the longer stretch ``cx[row]`` (tables ``X``, rates per unit of
+    the parameter) where the whole stretch c is proven."""
+    npieces = piece_reach.shape[1]
+    for e in range(rows.shape[0]):
+        r, p, ps = rows[e], cols[e], pos[e]
+        lo = lower[ps, p]
+        tlb = lo - band if exact[ps, p] else lo
+        slack = _nmax(tlb - safety - band, 0.0)
+        ga, gb = first[p], second[p]
+        ra, rb = reach[ga], reach[gb]
+        rate = _frame_rate(A, B, primary[p], r, ga, gb, ra, rb)
+        if platform[p]:
+            rate = _nmin(rate, _frame_rate(A, B, 1, r, ga, gb, ra, rb))
+        ce = c[r]
+        best = _nmin(ce, slack / _nmax(rate, 1e-300))
+        want = _nmin(need[e], ce) if has_need else ce
+        if has_segments and best < want and math.isfinite(lo) and cut_link3[p]:
+            if cut_first[p]:
+                gc, go = ga, gb
+            else:
+                gc, go = gb, ga
+            radii = radius[gc] + radius[go]
+            sbx, sby, sbz = start[0, go, ps], start[1, go, ps], start[2, go, ps]
+            dbx, dby, dbz = direction[0, go, ps], direction[1, go, ps], direction[2, go, ps]
+            dax, day, daz = direction[0, gc, ps], direction[1, gc, ps], direction[2, gc, ps]
+            piece_best = np.inf
+            for j in range(npieces):
+                t0, t1 = piece_cuts[gc, j], piece_cuts[gc, j + 1]
+                vx, vy, vz, _, _ = _closest(start[0, gc, ps] + t0 * dax, start[1, gc, ps] + t0 * day, start[2, gc, ps] + t0 * daz,
+                                            (t1 - t0) * dax, (t1 - t0) * day, (t1 - t0) * daz, sbx, sby, sbz, dbx, dby, dbz)
+                pslack = _nmax(math.sqrt(vx * vx + vy * vy + vz * vz) - radii - safety - band, 0.0)
+                f = primary[p]
+                pr = (A[f, r, gc] + B[f, r, gc] * piece_reach[gc, j]) + (A[f, r, go] + B[f, r, go] * reach[go])
+                if platform[p]:
+                    pr = _nmin(pr, (A[1, r, gc] + B[1, r, gc] * piece_reach[gc, j]) + (A[1, r, go] + B[1, r, go] * reach[go]))
+                piece_best = _nmin(piece_best, pslack / _nmax(pr, 1e-300))
+            best = _nmax(best, _nmin(ce, piece_best))
+        if best >= ce * (1.0 - 1e-9):
+            rate = X[primary[p], r, ga] + X[primary[p], r, gb]
+            if platform[p]:
+                rate = _nmin(rate, X[1, r, ga] + X[1, r, gb])
+            best = _nmax(best, _nmin(cx[r], slack / _nmax(rate, 1e-300)))
+        out[e] = best

@@ -51,6 +51,7 @@ from functools import partial
 
 import numpy as np
 
+from ..model import capsules
 from ..model.collision import GJK_BAND, segment_distance_T
 from ..model.feasibility import FeasibilityChecker, FeasibilityResult
 from .speed_bounds import BODY_KINDS, N_PIECES, checker_anchors
@@ -301,7 +302,8 @@ def _piece_slack(checker: FeasibilityChecker, dist, pos: np.ndarray, cut: np.nda
 
 
 def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: FeasibilityResult, rates: RayRates, rows: np.ndarray,
-                   cols: np.ndarray, dist, pos: np.ndarray, step: float, need: np.ndarray | None = None) -> np.ndarray:
+                   cols: np.ndarray, dist, pos: np.ndarray, step: float, need: np.ndarray | None = None,
+                   compiled: bool | None = None) -> np.ndarray:
     """Stretch (units of s) over which pair ``cols`` of feasible pose ``rows`` (flat entries;
     ``dist.rows(pos)`` are their distances) provably stays clear of the safety distance.
 
@@ -311,8 +313,14 @@ def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: Feasibi
     c), the cylinder with the larger reach is cut into pieces, each with its own slack and its
     own (smaller) reach: the pair is clear while every piece is. Entries proven over all of c
     (pairs far from the margin) then try the longer stretch c x PROOF_EXTENSION (looser rates
-    but a larger slack), so they need not be evaluated again soon."""
+    but a larger slack), so they need not be evaluated again soon.
+
+    ``compiled`` (default: where numba is installed) runs the per-entry part in
+    :func:`sixplusthree.model.capsules.pair_clearance_entries`; False: this numpy route, the
+    reference (tested equal)."""
     s1 = _kinematic_stretch(checker, res, rates)
+    if capsules.HAVE_NUMBA if compiled is None else compiled:
+        return _pair_clearance_compiled(checker, frames, res, rates, rows, cols, dist, pos, step, need, s1)
     lower, exact = dist.lower[pos, cols], dist.exact[pos, cols]
     slack = np.maximum(pair_slack(checker, lower, exact), 0.0)
     parts = speed_tables(checker, rates, *_link_rates(checker, res, rates, s1 * PROOF_FRACTION, step), pieces=True)
@@ -332,6 +340,24 @@ def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: Feasibi
         tab = speed_tables(checker, rates, *_link_rates(checker, res, rates, cx, step))
         best[e] = np.maximum(best[e], np.minimum(cx[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e]), 1e-300)))
     return best
+
+
+def _pair_clearance_compiled(checker, frames: PairFrames, res, rates, rows, cols, dist, pos, step, need, s1) -> np.ndarray:
+    """:func:`pair_clearance` with its per-entry part compiled: the speed tables per row in
+    numpy, every entry in one kernel call."""
+    an = checker_anchors(checker)
+    A, B = speed_tables(checker, rates, *_link_rates(checker, res, rates, s1 * PROOF_FRACTION, step), pieces=True)
+    cx = s1 * (PROOF_FRACTION * PROOF_EXTENSION)
+    X = speed_tables(checker, rates, *_link_rates(checker, res, rates, cx, step))
+    seg = dist.start is not None
+    empty = np.zeros((3, 1, 1))
+    out = np.empty(rows.size)
+    capsules.pair_clearance_entries(
+        rows, cols, pos, dist.lower, dist.exact, s1 * PROOF_FRACTION, cx, need if need is not None else np.zeros(0), need is not None,
+        np.ascontiguousarray(A), np.ascontiguousarray(B), np.ascontiguousarray(X), frames.first, frames.second, frames.primary,
+        frames.platform, frames.cut_first, frames.cut_link3, an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
+        dist.start if seg else empty, dist.direction if seg else empty, seg, float(checker.limits.safety_distance), float(GJK_BAND), out)
+    return out
 
 
 def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, step: float = 0.0,
