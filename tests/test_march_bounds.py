@@ -4,7 +4,8 @@ capsule distances sampled finely along translational and orientational rays.
 The march skips a pair while its distance provably stays above the safety distance: the pair's
 distance changes at most at the rate bound of :func:`sixplusthree.workspace.march.pair_rates`
 (whole cylinders) or :func:`~sixplusthree.workspace.march._piece_rates` (pieces of links i3)
-over a stretch c of the ray. Here every pair of feasible start poses is followed at 40 points
+over a stretch c of the ray (the opposite sides of a parallelogram five-bar also at most arm x the
+five-bar angle's rate: ``_translation_rates``). Here every pair of feasible start poses is followed at 40 points
 inside c: d(s) >= d(0) - rate x s must hold for every pair, piece and sample (a rate that
 forgets a motion, e.g. the platform's turn in the platform frame, breaks it on these rays).
 """
@@ -78,10 +79,13 @@ def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, che
     P = checker.collisions.cyl.n_pairs
     rows, cols = np.repeat(np.arange(ok.size), P), np.tile(np.arange(P), ok.size)
     w = M._link_rates(checker, sub, r_ok, c, step)
-    rate = M.pair_rates(frames, M.speed_tables(checker, r_ok, *w), rows, cols).reshape(ok.size, P)
+    turn = w[1] + w[2]  # the five-bar angle's rate: the parallelogram sides' translation bound
+    rate = M.pair_rates(frames, M.speed_tables(checker, r_ok, *w), rows, cols, turn).reshape(ok.size, P)
+    translating = M._translation_rates(frames, turn, rows, cols).reshape(ok.size, P)
+    assert frames.translates.sum() == 6 and np.all(np.isfinite(translating[:, frames.translates]))
     pieces = np.nonzero(frames.cut_link3)[0]
     prow, pcol = np.repeat(np.arange(ok.size), pieces.size), np.tile(pieces, ok.size)
-    piece_rate = M._piece_rates(frames, checker, M.speed_tables(checker, r_ok, *w, pieces=True), prow, pcol)
+    piece_rate = M._piece_rates(frames, checker, M.speed_tables(checker, r_ok, *w, pieces=True), prow, pcol, turn)
 
     d0 = sub.distances
     cut = np.where(frames.cut_first[pcol], frames.first[pcol], frames.second[pcol])
@@ -92,7 +96,7 @@ def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, che
         return M._piece_slack(checker, dist, prow, cut, other) + margin  # (N_PIECES, E)
 
     cap0, pd0 = _capsules(checker, d0), piece_distances(d0)
-    worst, worst_piece, checked = 0.0, 0.0, 0  # largest closing distance / its bound
+    worst, worst_piece, worst_translation, checked = 0.0, 0.0, 0.0, 0  # largest closing distance / its bound
     for j in range(1, SAMPLES + 1):
         s = c * j / SAMPLES
         full = np.zeros(n)
@@ -109,6 +113,11 @@ def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, che
         assert np.all(cap0[keep] - d <= bound + 1e-12)
         moving = bound > 1e-6
         worst = max(worst, float(((cap0[keep] - d)[moving] / bound[moving]).max()))
+        # the parallelogram sides alone: their distance follows the translation bound
+        tb = translating[:, frames.translates] * s[:, None]
+        closing = (cap0 - d)[:, frames.translates]
+        assert np.all(np.abs(closing) <= tb + 1e-12)
+        worst_translation = max(worst_translation, float((np.abs(closing)[tb > 1e-6] / tb[tb > 1e-6]).max(initial=0.0)))
         pd = piece_distances(dj)
         bound = piece_rate * s[prow]
         assert np.all(pd0 - pd <= bound + 1e-12)
@@ -117,7 +126,7 @@ def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, che
         checked += keep.size
     assert checked == ok.size * SAMPLES
     # no pair or piece closed faster than its bound (asserted above); nor are the bounds vacuous
-    assert worst > 0.05 and worst_piece > 0.05, (worst, worst_piece)
+    assert worst > 0.05 and worst_piece > 0.05 and worst_translation > 0.05, (worst, worst_piece, worst_translation)
 
 
 @pytest.mark.skipif(not M.capsules.HAVE_NUMBA, reason="numba not installed: the numpy route is the only one")

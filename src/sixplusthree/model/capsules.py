@@ -353,7 +353,7 @@ def _frame_rate(A, B, f, r, ga, gb, ra, rb):
 
 @jit
 def pair_clearance_entries(rows, cols, pos, lower, exact, c, cx, need, has_need, A, B, X, first, second, primary, platform,
-                           cut_first, cut_link3, reach, piece_reach, piece_cuts, radius, start, direction, has_segments,
+                           cut_first, cut_link3, translates, arm, leg, turn_c, turn_x, reach, piece_reach, piece_cuts, radius, start, direction, has_segments,
                            safety, band, out):
     """The per-entry part of the workspace march's pair proof (``workspace.march.pair_clearance``,
     its numpy reference, same formulas and order): for each entry e (feasible row ``rows[e]``,
@@ -362,7 +362,9 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, c, cx, need, has_need,
     speed tables A + B reach (stretch ``c[row]``; frames world 0, platform 1, leg 2, (3, M, G)),
     with the cut cylinder's pieces (``piece_cuts``, ``piece_reach``) where the whole proves less
     than ``need`` (or c), and the longer stretch ``cx[row]`` (tables ``X``, rates per unit of
-    the parameter) where the whole stretch c is proven."""
+    the parameter) where the whole stretch c is proven; the pairs that ``translates`` (opposite
+    sides of a parallelogram) also at most ``arm`` x the leg's five-bar angle rate ``turn_c``
+    (``turn_x`` over cx)."""
     npieces = piece_reach.shape[1]
     for e in range(rows.shape[0]):
         r, p, ps = rows[e], cols[e], pos[e]
@@ -374,6 +376,8 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, c, cx, need, has_need,
         rate = _frame_rate(A, B, primary[p], r, ga, gb, ra, rb)
         if platform[p]:
             rate = _nmin(rate, _frame_rate(A, B, 1, r, ga, gb, ra, rb))
+        tr = arm[p] * turn_c[r, leg[p]] if translates[p] else np.inf
+        rate = _nmin(rate, tr)
         ce = c[r]
         best = _nmin(ce, slack / _nmax(rate, 1e-300))
         want = _nmin(need[e], ce) if has_need else ce
@@ -396,11 +400,14 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, c, cx, need, has_need,
                 pr = (A[f, r, gc] + B[f, r, gc] * piece_reach[gc, j]) + (A[f, r, go] + B[f, r, go] * reach[go])
                 if platform[p]:
                     pr = _nmin(pr, (A[1, r, gc] + B[1, r, gc] * piece_reach[gc, j]) + (A[1, r, go] + B[1, r, go] * reach[go]))
+                pr = _nmin(pr, tr)
                 piece_best = _nmin(piece_best, pslack / _nmax(pr, 1e-300))
             best = _nmax(best, _nmin(ce, piece_best))
         if best >= ce * (1.0 - 1e-9):
             rate = X[primary[p], r, ga] + X[primary[p], r, gb]
             if platform[p]:
                 rate = _nmin(rate, X[1, r, ga] + X[1, r, gb])
+            if translates[p]:
+                rate = _nmin(rate, arm[p] * turn_x[r, leg[p]])
             best = _nmax(best, _nmin(cx[r], slack / _nmax(rate, 1e-300)))
         out[e] = best

@@ -179,6 +179,12 @@ class PairFrames:
     cut_first: np.ndarray
     primary: np.ndarray  # index into FRAMES: leg for the same leg, else world
     cut_link3: np.ndarray  # the cut cylinder is a link i3 (the only pieces worth their cost)
+    #: pairs of opposite sides of a leg's parallelogram five-bar (links i2 and i5, links i6 and
+    #: i3): one side translates relative to the other, every point at ``arm`` (m, |H_i - F_i|
+    #: or l2) times the rate of the five-bar angle psi (:func:`pair_rates`); ``leg``: the pair's leg
+    translates: np.ndarray
+    arm: np.ndarray
+    leg: np.ndarray
 
     @classmethod
     def of(cls, checker: FeasibilityChecker) -> PairFrames:
@@ -191,7 +197,18 @@ class PairFrames:
         cut_first = ((an.reach[a] >= an.reach[b]) & (an.kind[a] != plat)) | (an.kind[b] == plat)
         same = (an.leg[a] == an.leg[b]) & (an.leg[a] >= 0)
         l3 = an.kind == BODY_KINDS.index("link3")
-        return cls(a, b, rigid[a] & rigid[b], same, cut_first, np.where(same, FRAMES.index("leg"), FRAMES.index("world")), np.where(cut_first, l3[a], l3[b]))
+        leg = np.where(same, an.leg[a], 0)
+        pair_kinds = [frozenset((an.kind[x], an.kind[y])) for x, y in zip(a, b)]
+        k25 = frozenset((BODY_KINDS.index("link2"), BODY_KINDS.index("link5")))
+        k63 = frozenset((BODY_KINDS.index("link6"), BODY_KINDS.index("link3")))
+        par = np.asarray(checker.geometry.legs.parallelogram if checker.geometry.legs is not None else np.ones(3, bool))
+        (l2,) = checker.leg_lengths("l2")
+        is25 = np.array([k == k25 for k in pair_kinds], dtype=bool) & same
+        is63 = np.array([k == k63 for k in pair_kinds], dtype=bool) & same
+        translates = (is25 | is63) & par[leg]
+        arm = np.where(is25, an.h_radius[leg], np.where(is63, l2[leg], 0.0))
+        return cls(a, b, rigid[a] & rigid[b], same, cut_first, np.where(same, FRAMES.index("leg"), FRAMES.index("world")), np.where(cut_first, l3[a], l3[b]),
+                   translates, np.where(translates, arm, 0.0), leg.astype(np.int64))
 
 
 def speed_tables(checker: FeasibilityChecker, rates: RayRates, w1, w2, w3, o2, o3, pieces: bool = False):
@@ -248,19 +265,32 @@ def _best_frame(frames: PairFrames, rows: np.ndarray, cols: np.ndarray, M: int, 
     return rate
 
 
-def pair_rates(frames: PairFrames, speeds: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+def pair_rates(frames: PairFrames, speeds: np.ndarray, rows: np.ndarray, cols: np.ndarray, turn: np.ndarray | None = None) -> np.ndarray:
     """Bound of the rate of the distance of pair ``cols`` at rows ``rows`` (flat entries): the
     sum of the two cylinders' speeds (:func:`speed_tables`) in the frame that bounds it best
-    (:func:`_best_frame`)."""
+    (:func:`_best_frame`); with ``turn`` (M, 3) rad, a bound of the rate of each leg's five-bar
+    angle psi (w2 + w3 of :func:`_link_rates`: the in-plane turns of links i2 and i3), also at
+    most arm x turn for the opposite sides of a parallelogram (:func:`_translation_rates`)."""
     ga, gb = frames.first[cols], frames.second[cols]
     _, M, G = speeds.shape
-    return _best_frame(frames, rows, cols, M, G, lambda f, e: np.take(speeds, f + ga[e]) + np.take(speeds, f + gb[e]))
+    rate = _best_frame(frames, rows, cols, M, G, lambda f, e: np.take(speeds, f + ga[e]) + np.take(speeds, f + gb[e]))
+    return rate if turn is None else np.minimum(rate, _translation_rates(frames, turn, rows, cols))
 
 
-def _piece_rates(frames: PairFrames, checker: FeasibilityChecker, parts, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+def _translation_rates(frames: PairFrames, turn: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """(E,) rate bound of the pairs of opposite sides of a parallelogram five-bar (inf for the
+    others): the side i5 (i3) keeps its orientation relative to the side i2 (i6), and its anchor
+    H_i (E_i) turns about F_i at the rate of psi in that side's frame, so every point of it moves
+    at arm x |psi'| relative to the other side, with |psi'| <= ``turn`` (M, 3) of the leg."""
+    t = frames.translates[cols]
+    return np.where(t, frames.arm[cols] * turn[rows, frames.leg[cols]], np.inf)
+
+
+def _piece_rates(frames: PairFrames, checker: FeasibilityChecker, parts, rows: np.ndarray, cols: np.ndarray,
+                 turn: np.ndarray | None = None) -> np.ndarray:
     """(N_PIECES, E) rate bounds of each piece of the cut cylinder of pair ``cols`` against
     the whole other one (:func:`pair_rates` with the pieces' reaches; ``parts`` = A, B of
-    :func:`speed_tables`)."""
+    :func:`speed_tables`; ``turn`` as there)."""
     A, B = parts
     _, M, G = A.shape
     an = checker_anchors(checker)
@@ -273,7 +303,8 @@ def _piece_rates(frames: PairFrames, checker: FeasibilityChecker, parts, rows: n
         i, j = f + gc[e], f + go[e]
         return np.take(A, i) + np.take(B, i) * reach[:, e] + (np.take(A, j) + np.take(B, j) * an.reach[go[e]])
 
-    return _best_frame(frames, rows, cols, M, G, rate_in)
+    rate = _best_frame(frames, rows, cols, M, G, rate_in)
+    return rate if turn is None else np.minimum(rate, _translation_rates(frames, turn, rows, cols))
 
 
 def pair_slack(checker: FeasibilityChecker, lower: np.ndarray, exact: np.ndarray) -> np.ndarray:
@@ -323,22 +354,24 @@ def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: Feasibi
         return _pair_clearance_compiled(checker, frames, res, rates, rows, cols, dist, pos, step, need, s1)
     lower, exact = dist.lower[pos, cols], dist.exact[pos, cols]
     slack = np.maximum(pair_slack(checker, lower, exact), 0.0)
-    parts = speed_tables(checker, rates, *_link_rates(checker, res, rates, s1 * PROOF_FRACTION, step), pieces=True)
+    w = _link_rates(checker, res, rates, s1 * PROOF_FRACTION, step)
+    parts, turn = speed_tables(checker, rates, *w, pieces=True), w[1] + w[2]
     c = s1[rows] * PROOF_FRACTION
-    best = np.minimum(c, slack / np.maximum(pair_rates(frames, parts[0] + parts[1] * checker_anchors(checker).reach, rows, cols), 1e-300))
+    best = np.minimum(c, slack / np.maximum(pair_rates(frames, parts[0] + parts[1] * checker_anchors(checker).reach, rows, cols, turn), 1e-300))
     want = c if need is None else np.minimum(need, c)
     e = np.nonzero((best < want) & np.isfinite(lower) & frames.cut_link3[cols])[0] if dist.start is not None else np.zeros(0, int)
     if e.size:
         ga, gb = frames.first[cols[e]], frames.second[cols[e]]
         cut = frames.cut_first[cols[e]]
         ps = np.maximum(_piece_slack(checker, dist, pos[e], np.where(cut, ga, gb), np.where(cut, gb, ga)), 0.0)  # (N_PIECES, E)
-        pr = _piece_rates(frames, checker, parts, rows[e], cols[e])
+        pr = _piece_rates(frames, checker, parts, rows[e], cols[e], turn)
         best[e] = np.maximum(best[e], np.minimum(c[e], (ps / np.maximum(pr, 1e-300)).min(axis=0)))
     e = np.nonzero(best >= c * (1.0 - 1e-9))[0]
     if e.size:
         cx = s1 * (PROOF_FRACTION * PROOF_EXTENSION)
-        tab = speed_tables(checker, rates, *_link_rates(checker, res, rates, cx, step))
-        best[e] = np.maximum(best[e], np.minimum(cx[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e]), 1e-300)))
+        wx = _link_rates(checker, res, rates, cx, step)
+        tab = speed_tables(checker, rates, *wx)
+        best[e] = np.maximum(best[e], np.minimum(cx[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e], wx[1] + wx[2]), 1e-300)))
     return best
 
 
@@ -346,16 +379,19 @@ def _pair_clearance_compiled(checker, frames: PairFrames, res, rates, rows, cols
     """:func:`pair_clearance` with its per-entry part compiled: the speed tables per row in
     numpy, every entry in one kernel call."""
     an = checker_anchors(checker)
-    A, B = speed_tables(checker, rates, *_link_rates(checker, res, rates, s1 * PROOF_FRACTION, step), pieces=True)
+    w = _link_rates(checker, res, rates, s1 * PROOF_FRACTION, step)
+    A, B = speed_tables(checker, rates, *w, pieces=True)
     cx = s1 * (PROOF_FRACTION * PROOF_EXTENSION)
-    X = speed_tables(checker, rates, *_link_rates(checker, res, rates, cx, step))
+    wx = _link_rates(checker, res, rates, cx, step)
+    X = speed_tables(checker, rates, *wx)
     seg = dist.start is not None
     empty = np.zeros((3, 1, 1))
     out = np.empty(rows.size)
     capsules.pair_clearance_entries(
         rows, cols, pos, dist.lower, dist.exact, s1 * PROOF_FRACTION, cx, need if need is not None else np.zeros(0), need is not None,
         np.ascontiguousarray(A), np.ascontiguousarray(B), np.ascontiguousarray(X), frames.first, frames.second, frames.primary,
-        frames.platform, frames.cut_first, frames.cut_link3, an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
+        frames.platform, frames.cut_first, frames.cut_link3, frames.translates, frames.arm, frames.leg,
+        np.ascontiguousarray(w[1] + w[2]), np.ascontiguousarray(wx[1] + wx[2]), an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
         dist.start if seg else empty, dist.direction if seg else empty, seg, float(checker.limits.safety_distance), float(GJK_BAND), out)
     return out
 
