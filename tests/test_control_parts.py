@@ -52,6 +52,38 @@ def test_fast_inverse_equals_batch_ik(robot):
     assert n > 80
 
 
+def test_compiled_fast_inverse_equals_python_route(robot):
+    """The numba kernel against FastInverse's Python route on 600 poses, every branch of each leg
+    and unreachable poses (the same leg and reason raised, never NaN)."""
+    from sixplusthree.kinematics.inverse import BRANCHES
+
+    rng = np.random.default_rng(3)
+    lo, hi = robot.params.redundancy.beta_limits
+    pairs = [(FastInverse(robot.geometry, compiled=False), FastInverse(robot.geometry))]
+    pairs += [(FastInverse(robot.geometry, branch=br, compiled=False), FastInverse(robot.geometry, branch=br))
+              for br in ((BRANCHES[1], BRANCHES[6], BRANCHES[3]), BRANCHES[5])]
+    if not pairs[0][1].compiled:
+        pytest.skip("numba is not installed")
+    ok = failed = 0
+    for k in range(600):
+        py, jit = pairs[k % len(pairs)]
+        p = REFERENCE_POSITION + rng.uniform(-0.25, 0.25, 3)
+        Q = rpy_matrix(*rng.uniform(-0.8, 0.8, 3))
+        b = rng.uniform(lo, hi, 3)
+        try:
+            ref = py.solve(p, Q, b)
+        except UnreachablePoseError as exc:
+            with pytest.raises(UnreachablePoseError) as got:
+                jit.solve(p, Q, b)
+            assert str(got.value) == str(exc) and got.value.leg == exc.leg and got.value.reason == exc.reason
+            failed += 1
+            continue
+        out = jit.solve(p, Q, list(b))
+        assert np.isfinite(out).all() and np.abs(out - np.array(ref)).max() < 1e-12
+        ok += 1
+    assert ok > 200 and failed > 50
+
+
 def test_closed_assembly_closes_loops_and_matches_ik(robot):
     rng = np.random.default_rng(2)
     q0 = configuration_from_pose(robot, REFERENCE_POSITION, np.eye(3), np.full(3, math.pi / 2))
@@ -186,6 +218,43 @@ def test_algorithm1_reference_is_ik_of_fk_with_walls_and_beta(robot_proto, redun
     assert np.abs(ctrl.theta_d - want).max() < 1e-12
     # the FK of the quantised counts is within the encoder resolution of the true pose
     assert np.abs(ctrl.beta - beta).max() < 5e-3 and np.linalg.norm(ctrl.p - p) < 5e-4
+
+
+@pytest.mark.parametrize("forced", [True, False])
+def test_compiled_collaborative_cycle_equals_numpy_route(robot_proto, forced):
+    """CollaborativeController's compiled small steps (counts to angles, filters, wrapped errors;
+    FK and IK kernels) against its numpy route over 400 cycles of a motion that pushes into the
+    walls: the same torques, references and modes to 1e-12 (forced guidance, or the switch)."""
+    from sixplusthree.control.controllers import CollaborativeController
+    from sixplusthree.jit import HAVE_NUMBA
+
+    if not HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    r = robot_proto
+    t = np.arange(400) * 5e-4
+    P = REFERENCE_POSITION + np.outer(np.sin(2 * math.pi * 2.0 * t), [0.08, 0.02, 0.0])
+    R = np.array([rpy_matrix(0.12 * math.sin(2 * math.pi * 3.0 * x), 0.0, 0.0) for x in t])
+    B = np.radians([100.0, 85.0, 80.0]) + np.outer(t, [1.0, 0.0, -1.0])
+    ik = solve_batch(r.geometry, P, R, B)
+    assert ik.ok.all()
+    counts = counts_from_angle(ik.actuated)
+    th = SwitchThresholds(position_error_rad=-1.0, velocity_rad_s=-1.0) if forced else SwitchThresholds()
+    for redundancy in ("singularity_avoidance", "gripper"):
+        opts = ControllerOptions(thresholds=th, walls=VirtualWalls(x=(-0.05, 0.05), roll=(-0.08, 0.08)),
+                                 redundancy=redundancy)
+        a = CollaborativeController(r, 5e-4, P[0], R[0], opts)
+        b = CollaborativeController(r, 5e-4, P[0], R[0], opts, compiled=False)
+        assert a.compiled and not b.compiled
+        a.reset(counts[0])
+        b.reset(counts[0])
+        modes, walls = set(), 0
+        for c in counts:
+            x, y = a.cycle(c).copy(), b.cycle(c).copy()
+            assert np.abs(x - y).max() <= 1e-12 * max(1.0, np.abs(y).max())
+            assert np.abs(a.theta_d - b.theta_d).max() <= 1e-12 and a.mode == b.mode
+            modes.add(a.mode)
+            walls += a.wall_active
+        assert USER_GUIDANCE in modes and walls > 20 and a.ik_failures == b.ik_failures
 
 
 def test_compiled_torque_law_equals_the_leg_model_route(robot):
