@@ -170,20 +170,13 @@ def main() -> None:
 def baseline_figures(args) -> dict:
     """This script's figures with the library of revision ``args.baseline`` (PYTHONPATH of its
     unpacked sources, a fresh interpreter, the same sizes)."""
-    import subprocess
     import sys
-    import tempfile
 
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    from bench_workspace import baseline_source
+    from bench_workspace import baseline_script_figures
 
-    with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, PYTHONPATH=baseline_source(args.baseline, tmp))
-        out = os.path.join(tmp, "baseline.json")
-        subprocess.run([sys.executable, os.path.abspath(__file__), "--params", args.params, "--cycles", str(args.cycles),
-                        "--steps", str(args.steps), "--json", out], check=True, env=env, stdout=subprocess.DEVNULL)
-        with open(out) as f:
-            return json.load(f)
+    return baseline_script_figures(args.baseline, __file__, ["--params", args.params, "--cycles", str(args.cycles), "--steps", str(args.steps)])
+
 
 if __name__ == "__main__":
     main()

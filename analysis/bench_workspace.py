@@ -107,6 +107,22 @@ def baseline_source(rev: str, tmp: str) -> str:
     return os.path.join(tmp, "src")
 
 
+def baseline_script_figures(rev: str, script: str, argv: list[str]) -> dict:
+    """The JSON figures of benchmark ``script`` run with ``argv + ["--json", FILE]`` in a fresh
+    interpreter on the library of git revision ``rev`` (:func:`baseline_source`)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, PYTHONPATH=baseline_source(rev, tmp))
+        out = os.path.join(tmp, "baseline.json")
+        subprocess.run([sys.executable, os.path.abspath(script), *argv, "--json", out], check=True, env=env,
+                       stdout=subprocess.DEVNULL)
+        with open(out) as f:
+            return json.load(f)
+
+
 def _per_call(fn, qs, repeat: int) -> tuple[float, float]:
     """Medians over every call (``qs`` run ``repeat`` times) of one call's wall and CPU time (us)."""
     import time

@@ -74,8 +74,9 @@ def check_log(t: np.ndarray, what: str) -> None:
         )
 
 
-def read_log(path: str | Path, what: str = "--log") -> MotorLog:
-    """Read and check a log CSV (see the module doc)."""
+def _read_table(path: str | Path, what: str, need: tuple[str, ...], need_text: str):
+    """(shown name, column index, data (N, columns)) of a CSV of finite numbers with the columns
+    ``need`` (others allowed): one InputError naming the flag and the file otherwise."""
     p = Path(path)
     shown = f"{what} {str(path)!r}"
     try:
@@ -91,11 +92,11 @@ def read_log(path: str | Path, what: str = "--log") -> MotorLog:
         raise InputError(f"{shown} is not UTF-8 text") from None
     lines = text.splitlines()
     if not lines:
-        raise InputError(f"{shown} is empty; need the columns {', '.join(COLUMNS[:2])}, ...")
+        raise InputError(f"{shown} is empty; need the columns {need_text}")
     header = [h.strip() for h in lines[0].split(",")]
-    missing = [c for c in COLUMNS if c not in header]
+    missing = [c for c in need if c not in header]
     if missing:
-        raise InputError(f"{shown}: missing column(s) {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}; need {COLUMNS[0]}, {COLUMNS[1]} .. {COLUMNS[-1]}")
+        raise InputError(f"{shown}: missing column(s) {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}; need {need_text}")
     try:
         data = np.loadtxt(_io.StringIO("\n".join(lines[1:])), delimiter=",", ndmin=2, dtype=float)
     except ValueError as exc:
@@ -106,7 +107,12 @@ def read_log(path: str | Path, what: str = "--log") -> MotorLog:
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise InputError(f"{shown}: non-finite value {float(data[r, c])} in column {header[c]} at data row {r + 1} ({int(bad.sum())} in all)")
-    col = {h: k for k, h in enumerate(header)}
+    return shown, {h: k for k, h in enumerate(header)}, data
+
+
+def read_log(path: str | Path, what: str = "--log") -> MotorLog:
+    """Read and check a log CSV (see the module doc)."""
+    shown, col, data = _read_table(path, what, COLUMNS, f"{COLUMNS[0]}, {COLUMNS[1]} .. {COLUMNS[-1]}")
     t = data[:, col["t_s"]]
     check_log(t, shown)
     theta = data[:, [col[c] for c in THETA_COLUMNS]]
@@ -117,31 +123,7 @@ def read_log(path: str | Path, what: str = "--log") -> MotorLog:
 def read_trajectory(path: str | Path, what: str = "--trajectory") -> tuple[np.ndarray, np.ndarray]:
     """(t (N,) s, theta (N, 9) rad) of a motor trajectory CSV (``t_s``, ``theta11_rad`` ..), checked
     as :func:`read_log` checks a log (other columns are ignored)."""
-    p = Path(path)
-    shown = f"{what} {str(path)!r}"
-    try:
-        if not p.is_file():
-            raise InputError(f"{shown} is not a file")
-        if p.stat().st_size > MAX_FILE_BYTES:
-            raise InputError(f"{shown}: {p.stat().st_size} bytes exceed the budget of {MAX_FILE_BYTES} bytes")
-        text = p.read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise InputError(f"{shown}: cannot read ({exc.strerror or exc})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{shown} is not UTF-8 text") from None
-    lines = text.splitlines()
-    header = [h.strip() for h in lines[0].split(",")] if lines else []
-    need = ("t_s",) + THETA_COLUMNS
-    missing = [c for c in need if c not in header]
-    if missing:
-        raise InputError(f"{shown}: missing column(s) {', '.join(missing[:4])}; need t_s, theta11_rad .. theta33_rad")
-    try:
-        data = np.loadtxt(_io.StringIO("\n".join(lines[1:])), delimiter=",", ndmin=2, dtype=float)
-    except ValueError as exc:
-        raise InputError(f"{shown}: not a table of numbers ({str(exc).splitlines()[0][:120]})") from None
-    if data.shape[0] == 0 or data.shape[1] != len(header) or not np.all(np.isfinite(data)):
-        raise InputError(f"{shown}: need {len(header)} finite numbers per row")
-    col = {h: k for k, h in enumerate(header)}
+    shown, col, data = _read_table(path, what, ("t_s",) + THETA_COLUMNS, "t_s, theta11_rad .. theta33_rad")
     t = data[:, col["t_s"]]
     check_log(t, shown)
     return t, data[:, [col[c] for c in THETA_COLUMNS]]
