@@ -231,7 +231,8 @@ def test_every_study_follows_the_protocol():
     # every package that has studies exposes them as Study objects
     for expected in ("workspace.translational", "workspace.orientational", "workspace.counterpart", "singularity.locus",
                      "singularity.maps", "singularity.eq35", "dynamics.table", "model.description", "view.scene",
-                     "performance.hot_paths"):
+                     "performance.hot_paths", "calibrate.simulate", "calibrate.identify", "calibrate.evaluate",
+                     "calibrate.plan", "calibrate.jig"):
         assert expected in by_name, expected
 
 

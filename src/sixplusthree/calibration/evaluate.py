@@ -2,18 +2,26 @@
 turned into joint angles by the set's encoder zeros, the marker point and orientation in the
 measurement frame, the setup registered by least squares (the setup is a property of the
 measurement, not of the robot: 12 unknowns, or 9 without orientations, against 3 or 6 numbers
-per pose), then the position error per pose (m) and the orientation error angle (rad)."""
+per pose), then the position error per pose (m) and the orientation error angle (rad).
+
+``calibrate evaluate`` is the study :data:`EVALUATE` (:mod:`sixplusthree.study`): options the
+measurements, compute the errors of the robot's set, ``summary.json`` its only file."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ForwardKinematicsError, InputError
 from ..geometry import RobotGeometry
 from ..kinematics.forward_global import select_working, solutions
-from .measurements import Measurements, Setup
+from ..study import Study
+from .measurements import MIN_POSES, Measurements, Setup
+
+if TYPE_CHECKING:
+    from ..model.loading import Robot
 
 ORIENTATION_WEIGHT_M = 0.1  # m per rad: a 0.01 deg error weighs like 17 um in the registration
 
@@ -120,3 +128,45 @@ def evaluate(geom: RobotGeometry, meas: Measurements, setup: Setup | None = None
     s = register(p, Q, meas, setup) if (refit or setup is None) else setup
     dp, dq = pose_errors(s, p, Q, meas)
     return Errors(np.linalg.norm(dp, axis=-1), dq, s)
+
+
+@dataclass(frozen=True)
+class EvaluateOptions:
+    """``measurements``: the measured poses (:func:`~.measurements.read_measurements` of the
+    file); ``refit``: register the setup to the set's poses (True) or take ``setup``."""
+
+    measurements: Measurements
+    setup: Setup | None = None
+    refit: bool = True
+
+    def validate(self) -> None:
+        """At least MIN_POSES poses (InputError naming --measurements otherwise)."""
+        if len(self.measurements) < MIN_POSES:
+            raise InputError(f"--measurements: {len(self.measurements)} pose(s); at least {MIN_POSES} are needed")
+
+
+@dataclass(frozen=True)
+class EvaluateResult:
+    """The errors of the named set on the measurements."""
+
+    name: str
+    errors: Errors
+
+    def summary(self) -> dict:
+        """:meth:`Errors.summary`: position_error_rms_m, position_error_max_m, poses_count,
+        orientation_error_rms_rad (with orientations)."""
+        return self.errors.summary()
+
+
+def compute(robot: Robot, options: EvaluateOptions, progress: bool = False) -> EvaluateResult:
+    """:func:`evaluate` of ``robot``'s geometry (its per-leg values and encoder zeros)."""
+    err = evaluate(robot.geometry, options.measurements, options.setup, options.refit,
+                   beta_limits=robot.params.redundancy.beta_limits)
+    return EvaluateResult(robot.params.name, err)
+
+
+def write(result: EvaluateResult, out) -> None:
+    """No file beside summary.json (written last by :func:`~sixplusthree.study.run_study`)."""
+
+
+EVALUATE = Study("calibrate.evaluate", "Errors of a parameter set on measured poses", EvaluateOptions, compute, write)

@@ -1,7 +1,12 @@
 """Measurement poses: random feasible ones (limits and collisions of the feasibility engine,
 Sec. VII-A) and planned ones that maximise the observability index O1 (Borm and Menq: the
 product of the singular values of the scaled identification Jacobian, here its logarithm
-divided by the number of parameters), with beta as free excitation."""
+divided by the number of parameters), with beta as free excitation.
+
+``calibrate plan`` is the study :data:`PLAN` (:mod:`sixplusthree.study`): options the number of
+poses, candidates, seed and whether orientations are measured; compute :func:`plan`; write
+``poses.csv`` and ``random_poses.csv``; ``summary.json`` last by
+:func:`~sixplusthree.study.run_study`."""
 
 from __future__ import annotations
 
@@ -12,6 +17,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry import REFERENCE_POSITION
+from ..study import Study
 
 if TYPE_CHECKING:
     from ..model.loading import Robot
@@ -221,3 +227,49 @@ def plan(robot: Robot, n: int, rng: np.random.Generator, candidates: int | None 
     o1p, cp = _index([blocks[k] for k in chosen], keep)
     o1r, cr = _index(rblocks, keep)
     return Plan(cand.take(np.array(chosen)), rand, o1p, o1r, cp, cr, ident.identifiable, m)
+
+
+MAX_PLAN_POSES = 1000  # calibrate plan --poses
+MAX_CANDIDATES = 20000  # calibrate plan --candidates
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """``poses`` to choose among ``candidates`` random feasible ones (None: 10 ``poses``), the
+    random ``seed`` of the candidates and of the random comparison poses, ``orientation``: plan
+    for measured orientations (False: marker positions only)."""
+
+    poses: int = 20
+    candidates: int | None = None
+    seed: int = 0
+    orientation: bool = True
+
+    def validate(self) -> None:
+        """4 to 1000 poses, at least as many and at most 20000 candidates (InputError naming the flag)."""
+        from .measurements import MIN_POSES
+
+        def whole(v) -> bool:
+            return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+        if not (whole(self.poses) and MIN_POSES <= self.poses <= MAX_PLAN_POSES):
+            raise InputError(f"--poses {self.poses!r}: allowed a whole number from {MIN_POSES} to {MAX_PLAN_POSES}")
+        if self.candidates is not None:
+            if not (whole(self.candidates) and self.candidates <= MAX_CANDIDATES):
+                raise InputError(f"--candidates {self.candidates!r}: allowed a whole number up to {MAX_CANDIDATES}")
+            if self.candidates < self.poses:
+                raise InputError(f"--candidates {self.candidates}: need at least --poses {self.poses}")
+
+
+def compute(robot: Robot, options: PlanOptions, progress: bool = False) -> Plan:
+    """:func:`plan` with the options' poses, candidates, seed and measurement kind."""
+    return plan(robot, int(options.poses), np.random.default_rng(options.seed), options.candidates,
+                orientation=options.orientation)
+
+
+def write(result: Plan, out) -> None:
+    """poses.csv (the planned poses, for ``calibrate simulate --poses-file``) and random_poses.csv."""
+    out.write("poses.csv", result.planned.csv())
+    out.write("random_poses.csv", result.random.csv())
+
+
+PLAN = Study("calibrate.plan", "Measurement poses that maximise the observability index O1", PlanOptions, compute, write)

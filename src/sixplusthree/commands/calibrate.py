@@ -111,71 +111,41 @@ def run_identify(args) -> int:
 
 
 def run_evaluate(args) -> int:
-    """``sixplusthree calibrate evaluate``: errors of a parameter set on measurements; returns 0."""
-    from ..calibration.evaluate import evaluate
-    from ..calibration.measurements import read_measurements
-    from ..geometry import RobotGeometry
-    from ..io import OutputSet, json_bytes
-    from ..parameters import load_parameters
+    """``sixplusthree calibrate evaluate``: the evaluate study
+    (:data:`sixplusthree.calibration.evaluate.EVALUATE`: errors of a parameter set on
+    measurements); returns 0."""
+    import math
 
-    meas = read_measurements(args.measurements)
-    params = load_parameters(args.params)
-    with OutputSet.directory(args.out, kind="calibrate.evaluate", command=sys.argv) as o:
-        err = evaluate(RobotGeometry.from_parameters(params), meas, beta_limits=params.redundancy.beta_limits)
-        s = err.summary()
-        o.write("summary.json", json_bytes(s))
-    extra = f", orientation RMS {s['orientation_error_rms_rad'] * 180 / 3.141592653589793:.4g} deg" if "orientation_error_rms_rad" in s else ""
-    print(f"{params.name} on {s['poses_count']} poses: position RMS {s['position_error_rms_m'] * 1e3:.4g} mm, "
+    from ..calibration.evaluate import EVALUATE, EvaluateOptions
+    from ..calibration.measurements import read_measurements
+
+    s = run_study_command(args, EVALUATE, EvaluateOptions(read_measurements(args.measurements)))
+    extra = f", orientation RMS {math.degrees(s['orientation_error_rms_rad']):.4g} deg" if "orientation_error_rms_rad" in s else ""
+    print(f"{args.params} on {s['poses_count']} poses: position RMS {s['position_error_rms_m'] * 1e3:.4g} mm, "
           f"max {s['position_error_max_m'] * 1e3:.4g} mm{extra}")
     return 0
 
 
 def run_plan(args) -> int:
-    """``sixplusthree calibrate plan``: planned and random feasible poses and their O1; returns 0."""
-    import numpy as np
+    """``sixplusthree calibrate plan``: the plan study (:data:`sixplusthree.calibration.poses.PLAN`:
+    planned and random feasible poses and their O1); returns 0."""
+    from ..calibration.poses import PLAN, PlanOptions
 
-    from ..calibration.poses import plan
-    from ..io import OutputSet, json_bytes
-    from ..model.loading import load_robot
-    from ..parameters import load_parameters
-
-    params = load_parameters(args.params)
-    with OutputSet.directory(args.out, kind="calibrate.plan", command=sys.argv) as o:
-        res = plan(load_robot(params), args.poses, np.random.default_rng(args.seed), args.candidates,
-                   orientation=not args.positions_only)
-        o.write("poses.csv", res.planned.csv())
-        o.write("random_poses.csv", res.random.csv())
-        s = res.summary()
-        o.write("summary.json", json_bytes(s))
+    opts = PlanOptions(poses=args.poses, candidates=args.candidates, seed=args.seed, orientation=not args.positions_only)
+    s = run_study_command(args, PLAN, opts)
     print(f"O1 {s['observability_index_planned']:.4g} planned, {s['observability_index_random']:.4g} random "
           f"(condition number {s['condition_number_planned']:.4g} vs {s['condition_number_random']:.4g}); wrote {args.out}")
     return 0
 
 
 def run_jig(args) -> int:
-    """``sixplusthree calibrate jig``: encoder zeros from the jig readings, a calibrated set; returns 0."""
-    import dataclasses
+    """``sixplusthree calibrate jig``: the jig study (:data:`sixplusthree.calibration.jig.JIG`:
+    encoder zeros from the jig readings, a calibrated set); returns 0."""
+    import math
 
-    import numpy as np
+    from ..calibration.jig import JIG, JigOptions, read_readings
 
-    from ..calibration import jig, sets
-    from ..io import OutputSet, json_bytes
-    from ..parameters import load_parameters
-
-    readings = jig.read_readings(args.readings)
-    params = load_parameters(args.params)
-    zeros = jig.encoder_zeros(params, readings)
-    dev = sets.to_vector(params.per_leg)
-    dev[np.array(sets.kind_of()) == "encoder_zero"] = zeros
-    pl = sets.from_vector(dev)
-    with OutputSet.directory(args.out, kind="calibrate.jig", command=sys.argv) as o:
-        o.write("calibrated.yaml", sets.parameter_text(
-            dataclasses.replace(params), pl, "jig_calibrated", f"{params.name} with the encoder zeros of the jig (Sec. X)",
-            "calibrate jig: encoder zeros = readings at the jig - IK joint angles of the jig's configuration"))
-        s = {"encoder_zero_rad": [float(z) for z in zeros],
-             "jig_joint_angles_rad": [float(v) for v in jig.jig_joint_angles(params)],
-             "quantisation_step_rad": 2.0 * np.pi / params.motor.encoder_counts}
-        o.write("summary.json", json_bytes(s))
-    print("encoder zeros (deg): " + " ".join(f"{np.degrees(z):.4f}" for z in zeros))
+    s = run_study_command(args, JIG, JigOptions(read_readings(args.readings)))
+    print("encoder zeros (deg): " + " ".join(f"{math.degrees(z):.4f}" for z in s["encoder_zero_rad"]))
     print(f"wrote {args.out}")
     return 0
