@@ -162,3 +162,51 @@ def test_the_api_checks_as_the_command_line(cli, robot_proto, tmp_path):
         assert code == 2 and words in err and not (tmp_path / "x").exists()
     with pytest.raises(InputError, match="--poses 2: allowed a whole number of poses from 4 to 5000"):
         s3.simulated_calibration(robot_proto, n_poses=2)
+
+
+@pytest.fixture(scope="module")
+def built_robot():
+    """The robot of a random built truth (calibration.model.random_truth, seed 3): per-leg
+    lengths, axes, positions and encoder zeros."""
+    from sixplusthree.model.loading import load_robot
+
+    params = load_parameters("prototype")
+    return load_robot(sets.with_per_leg(params, MO.random_truth(np.random.default_rng(3))))
+
+
+def test_leg_model_uses_each_legs_own_lengths(built_robot, robot_proto):
+    """On a per-leg set the paper's leg model closes each five-bar with its leg's lengths: the
+    passive angles equal the exact model's (closed-form IK) to 1e-12, and in the limit where the
+    leg model is exact (the end-effector as three point masses at the S_i) M, c and tau_g equal
+    the exact 9 x 9 model's blocks to 1e-10; the compiled torque kernel equals the Python route."""
+    from sixplusthree.control.controllers import ControllerOptions, LegTorqueLaw
+    from sixplusthree.dynamics.exact import ActuatedDynamics
+    from sixplusthree.dynamics.leg import LEG_JOINTS, LegModel
+
+    from .dynamics_helpers import lumped_end_effector, random_configurations
+
+    r = built_robot
+    assert np.ptp(r.geometry.legs.l7) > 1e-4 and np.ptp(r.geometry.legs.l5) > 1e-4  # the legs differ
+    lumped = lumped_end_effector(r)
+    legs, exact, nominal = LegModel(lumped), ActuatedDynamics(lumped), LegModel(robot_proto)
+    rng = np.random.default_rng(4)
+    worst_nominal = 0.0
+    for q in random_configurations(r, 2, seed=5):
+        td = rng.normal(size=9)
+        t = exact.evaluate(q, td)
+        for i in range(3):
+            s = slice(3 * i, 3 * i + 3)
+            th = q[r.actuated_q[s]]
+            ref = [q[r.joint_q_index(f"leg{i + 1}_{n}")] for n in LEG_JOINTS]
+            assert np.allclose(legs.configuration(th, i), ref, atol=1e-12, rtol=0)
+            worst_nominal = max(worst_nominal, float(np.max(np.abs(nominal.configuration(th, i) - ref))))
+            lt = legs.evaluate(i, th, td[s])
+            assert np.allclose(t.M[s, s], lt.M, atol=1e-10, rtol=0)
+            assert np.allclose(t.c[s], lt.c, atol=1e-10, rtol=0)
+            assert np.allclose(t.g[s], lt.tau_g, atol=1e-10, rtol=0)
+        assert np.allclose(t.M[:3, 3:], 0.0, atol=1e-10) and np.allclose(t.M[3:6, 6:], 0.0, atol=1e-10)
+    assert worst_nominal > 1e-4  # the nominal lengths would close these five-bars elsewhere (rad)
+    law_c, law_p = LegTorqueLaw(r, ControllerOptions()), LegTorqueLaw(r, ControllerOptions(), compiled=False)
+    q = random_configurations(r, 1, seed=6)[0]
+    th, (w, e, de, acc) = q[r.actuated_q], rng.normal(size=(4, 9))
+    assert np.allclose(law_c.torques(th, w, e, de, acc), law_p.torques(th, w, e, de, acc), atol=1e-10, rtol=1e-12)

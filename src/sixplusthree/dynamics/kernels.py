@@ -555,16 +555,17 @@ def reflected_from_actuated(G, Ma, Jp, red_v):
 # ``leg_tables`` packs the three five-joint leg models of :class:`.leg.LegModel` (revolute
 # joints about a joint axis) into one float array, per leg and joint (_LEG_ROW floats): parent
 # (-1 the world), axis, joint placement R (row-major) and t, mass, lever, rotational inertia
-# about the centre of mass (row-major), armature; then the five-bar lengths l2, l5, l6, l7 and
-# the gravity vector. M5 is the kinetic energy's Hessian from the bodies' Jacobians (what crba
+# about the centre of mass (row-major), armature; then per leg the five-bar lengths l2, l5, l6,
+# l7 (leg i's own: a per-leg set's legs differ) and the gravity vector. M5 is the kinetic energy's Hessian from the bodies' Jacobians (what crba
 # computes), g5 the potential's gradient (computeGeneralizedGravity).
 
 _LEG_ROW = 28
 
 
-def leg_tables(models, l2: float, l5: float, l6: float, l7: float) -> np.ndarray:
+def leg_tables(models, l2, l5, l6, l7) -> np.ndarray:
     """The packed tables of three five-joint leg models (Pinocchio models of revolute joints
-    RX, RY or RZ, joints in depth-first order); raises ValueError for another joint type."""
+    RX, RY or RZ, joints in depth-first order) and their five-bar lengths (m; each a number for
+    every leg or three, one per leg); raises ValueError for another joint type."""
     rows = []
     for lm in models:
         for j in range(1, 6):
@@ -576,7 +577,8 @@ def leg_tables(models, l2: float, l5: float, l6: float, l7: float) -> np.ndarray
             rows += [lm.parents[j] - 1, kind, *np.ravel(M.rotation), *M.translation, Y.mass, *Y.lever,
                      *np.ravel(Y.inertia), lm.armature[lm.joints[j].idx_v]]
     g = np.asarray(models[0].gravity.linear, dtype=float)
-    return np.array(rows + [l2, l5, l6, l7, *g], dtype=float)
+    lengths = np.broadcast_to(np.asarray([l2, l5, l6, l7], dtype=float).reshape(4, -1), (4, 3)).T  # (leg, l2 l5 l6 l7)
+    return np.array(rows + [*np.ravel(lengths), *g], dtype=float)
 
 
 @jit
@@ -594,8 +596,7 @@ def leg_torques(theta, e, de, acc, kp, kv, T, tau):
     tau_gi = G_i^T g) for the three legs in one call. Returns 0, or 1 + leg where the five-bar
     cannot close, or 4 + leg where it is singular."""
     base = 3 * 5 * _LEG_ROW
-    l2, l5, l6, l7 = T[base], T[base + 1], T[base + 2], T[base + 3]
-    gv0, gv1, gv2 = T[base + 4], T[base + 5], T[base + 6]
+    gv0, gv1, gv2 = T[base + 12], T[base + 13], T[base + 14]
     Rw = np.empty((5, 9))
     ow = np.empty((5, 3))
     M5 = np.empty((5, 5))
@@ -603,6 +604,8 @@ def leg_torques(theta, e, de, acc, kp, kv, T, tau):
     q = np.empty(5)
     vc = np.empty((5, 3))
     for leg in range(3):
+        ol = base + 4 * leg
+        l2, l5, l6, l7 = T[ol], T[ol + 1], T[ol + 2], T[ol + 3]
         t2, t3 = theta[3 * leg + 1], theta[3 * leg + 2]
         # the five-bar (LegModel._close)
         dx = l2 * math.cos(t2) - l6 * math.cos(t3)

@@ -16,6 +16,11 @@ circle intersection in the branch of the working mode ``p`` (nearest phi3 = thet
 parallelogram), its derivative gives q' = G_i theta_i' (5 x 3) and its second derivative the
 bias acceleration G_i' theta_i'. Then M_i = G_i^T M G_i (crba), tau_gi = G_i^T g and
 c_i = G_i^T (rnea(q, G_i theta', G_i' theta') - g).
+
+Per-leg geometry: leg i's five-bar is closed with leg i's own lengths l2, l5, l6, l7
+(:attr:`sixplusthree.geometry.RobotGeometry.legs`), and its joint placements are those of the
+robot's model, which is built from the same per-leg set: a calibrated set's leg model is its
+calibrated legs'. Without per-leg corrections every leg has the nominal lengths.
 """
 
 from __future__ import annotations
@@ -94,8 +99,9 @@ class LegModel:
     """
 
     def __init__(self, robot: Robot, mounting: str = "upright", point_mass: float | None = None):
-        g = robot.params.geometry
-        self.l2, self.l5, self.l6, self.l7 = float(g.l2), float(g.l5), float(g.l6), float(g.l7)
+        L = robot.geometry.legs
+        # per leg (3 floats each, m): the five-bar lengths of leg i are self.l2[i], ...
+        self.l2, self.l5, self.l6, self.l7 = (tuple(float(v) for v in a) for a in (L.l2, L.l5, L.l6, L.l7))
         self.models = [build_leg_model(robot, i, point_mass) for i in range(3)]
         for lm in self.models:
             set_model_gravity(lm, mounting)
@@ -108,14 +114,15 @@ class LegModel:
         self._G[0, 0] = self._G[1, 1] = self._G[3, 2] = 1.0
         self._zero3 = np.zeros(3)
 
-    def passive(self, theta: np.ndarray) -> tuple[float, float]:
-        """(q_elbow, q_knee) rad of the working five-bar assembly (branch ``p``) for theta_i."""
+    def passive(self, theta: np.ndarray, leg: int = 0) -> tuple[float, float]:
+        """(q_elbow, q_knee) rad of the working five-bar assembly (branch ``p``) of leg ``leg``
+        (0, 1, 2) for theta_i."""
         t2, t3 = float(theta[1]), float(theta[2])
-        phi3, phi5 = self._close(t2, t3)
+        phi3, phi5 = self._close(t2, t3, leg)
         return phi3 - t2, phi5 - t3
 
-    def _close(self, t2: float, t3: float) -> tuple[float, float]:
-        l2, l5, l6, l7 = self.l2, self.l5, self.l6, self.l7
+    def _close(self, t2: float, t3: float, leg: int) -> tuple[float, float]:
+        l2, l5, l6, l7 = self.l2[leg], self.l5[leg], self.l6[leg], self.l7[leg]
         dx = l2 * math.cos(t2) - l6 * math.cos(t3)
         dy = l2 * math.sin(t2) - l6 * math.sin(t3)
         d = math.hypot(dx, dy)
@@ -135,9 +142,9 @@ class LegModel:
         phi5 = t2 + math.remainder(phi5 - t2, 2 * math.pi)
         return phi3, phi5
 
-    def configuration(self, theta: np.ndarray) -> np.ndarray:
-        """(5,) configuration (theta1, theta2, q_elbow, theta3, q_knee) of the leg model."""
-        qe, qk = self.passive(theta)
+    def configuration(self, theta: np.ndarray, leg: int = 0) -> np.ndarray:
+        """(5,) configuration (theta1, theta2, q_elbow, theta3, q_knee) of leg ``leg``'s model."""
+        qe, qk = self.passive(theta, leg)
         return np.array([theta[0], theta[1], qe, theta[2], qk])
 
     def evaluate(self, leg: int, theta: np.ndarray, theta_dot: np.ndarray | None = None) -> LegTerms:
@@ -145,8 +152,8 @@ class LegModel:
         theta_i' (rad/s; None: c = 0), eqs. (41)-(42)."""
         lm, ld = self.models[leg], self.datas[leg]
         t2, t3 = float(theta[1]), float(theta[2])
-        phi3, phi5 = self._close(t2, t3)
-        l2, l5, l6, l7 = self.l2, self.l5, self.l6, self.l7
+        phi3, phi5 = self._close(t2, t3, leg)
+        l2, l5, l6, l7 = self.l2[leg], self.l5[leg], self.l6[leg], self.l7[leg]
         s2, c2, s3, c3 = math.sin(t2), math.cos(t2), math.sin(t3), math.cos(t3)
         s7, c7, s5, c5 = math.sin(phi3), math.cos(phi3), math.sin(phi5), math.cos(phi5)
         # A [phi3'; phi5'] = r, A = [-l7 n(phi3), -l5 n(phi5)], n(a) = (-sin a, cos a)

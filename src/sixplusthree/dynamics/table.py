@@ -148,7 +148,7 @@ def leg_angle_table(robot: Robot, options: TableOptions, around: np.ndarray) -> 
                     lt = legs.evaluate(0, th)
                 except AssemblyError:
                     continue
-                qe, qk = legs.passive(th)
+                qe, qk = legs.passive(th, 0)
                 # keep the assembly away from the five-bar's and the elbow's straight configurations
                 if min(abs(np.sin(qe)), abs(np.sin(qk))) < np.sin(np.deg2rad(10.0)):
                     continue
