@@ -210,3 +210,50 @@ def test_leg_model_uses_each_legs_own_lengths(built_robot, robot_proto):
     q = random_configurations(r, 1, seed=6)[0]
     th, (w, e, de, acc) = q[r.actuated_q], rng.normal(size=(4, 9))
     assert np.allclose(law_c.torques(th, w, e, de, acc), law_p.torques(th, w, e, de, acc), atol=1e-10, rtol=1e-12)
+
+
+def test_simulated_encoders_read_the_encoder_zeros(built_robot):
+    """A built robot's encoders count from their own zeros: the simulator reports the counts of
+    the readings (joint angle + encoder zero) and the controllers turn them back into joint
+    angles (RobotGeometry.joint_angles). With zeros of whole counts the quantisation is the same
+    as without zeros, so the same motion (collaborative hold off the reference, then position
+    control along a move) is the same to 1e-9 rad, while the counts differ by the zeros."""
+    from sixplusthree.control.controllers import CollaborativeController, PositionController
+    from sixplusthree.control.trajectory import Waypoint, sample
+    from sixplusthree.model.configuration import configuration_from_pose
+    from sixplusthree.model.loading import load_robot
+    from sixplusthree.orientation import rpy_matrix
+    from sixplusthree.simulation.loop import run_loop
+    from sixplusthree.simulation.plant import PinocchioPlant
+
+    params = built_robot.params
+    step = 2 * np.pi / params.motor.encoder_counts
+    dev = sets.to_vector(params.per_leg)
+    ez = np.array(sets.kind_of()) == "encoder_zero"
+    whole = np.round(dev[ez] / step)
+    assert np.count_nonzero(whole) == 9
+    dev[ez] = whole * step
+    zeroed = dev.copy()
+    zeroed[ez] = 0.0
+    robots = [load_robot(sets.with_per_leg(params, d)) for d in (dev, zeroed)]
+    dt, p0, Q0 = 5e-4, np.array([0.05, -0.03, 0.32]), rpy_matrix(0.15, -0.1, 0.2)
+    b = np.full(3, np.pi / 2)
+    out = []
+    for r in robots:
+        pl = PinocchioPlant(r, dt=dt)
+        pl.reset(configuration_from_pose(r, p0, Q0, b))
+        counts0 = pl.encoders()
+        ctrl = CollaborativeController(r, dt, p0, Q0)
+        ctrl.reset(counts0)
+        hold = run_loop(pl, ctrl, 300)
+        ref = sample(r, [Waypoint(p0, Q0, beta=b), Waypoint(p0 + [0.02, 0.0, 0.01], Q0, beta=b, duration=0.1)], dt)
+        ctrl = PositionController(r, ref)
+        ctrl.reset(pl.encoders())
+        move = run_loop(pl, ctrl, len(ref) - 1, reference=ref)
+        out.append((counts0, hold, move))
+    (c_a, hold_a, move_a), (c_b, hold_b, move_b) = out
+    assert np.array_equal(c_a - c_b, whole.astype(np.int64))  # the encoders report readings
+    assert np.abs(hold_a["theta"] - hold_b["theta"]).max() < 1e-9
+    assert np.abs(move_a["theta"] - move_b["theta"]).max() < 1e-9
+    assert np.ptp(move_a["position"][:, 0]) > 0.015  # it moved
+    assert np.abs(hold_a["theta"][-1] - hold_a["theta"][0]).max() < 1e-3  # and held (a zero taken as an angle: degrees)

@@ -35,7 +35,7 @@ from ..jit import HAVE_NUMBA, jit
 from ..kinematics.forward_fast import FastForward
 from ..kinematics.inverse_fast import FastInverse
 from ..kinematics.redundancy import SINGULARITY_AVOIDANCE_BETA
-from ..simulation.encoder import angle_from_counts
+from ..simulation.encoder import angle_from_counts, nonzero_encoder_zeros
 from .estimation import DifferenceFilter
 from .switch import POSITION_CONTROL, USER_GUIDANCE, DoubleThresholdSwitch, SwitchThresholds
 from .trajectory import Reference
@@ -54,11 +54,12 @@ def wrap(a: np.ndarray) -> np.ndarray:
 
 
 @jit
-def _front(counts, scale, theta, f1_prev, f1_val, a1, g1, f2_prev, f2_val, a2, g2):
-    """theta = counts * scale, then the two DifferenceFilter updates of theta in place (the
-    numpy route's arithmetic, element by element: equal to the last bit)."""
+def _front(counts, scale, zero, theta, f1_prev, f1_val, a1, g1, f2_prev, f2_val, a2, g2):
+    """theta = counts * scale - zero (the readings' joint angles), then the two DifferenceFilter
+    updates of theta in place (the numpy route's arithmetic, element by element: equal to the
+    last bit)."""
     for j in range(9):
-        x = counts[j] * scale
+        x = counts[j] * scale - zero[j]
         theta[j] = x
         f1_val[j] = f1_val[j] * a1 + g1 * (x - f1_prev[j])
         f1_prev[j] = x
@@ -228,17 +229,25 @@ class PositionController:
         self.dt = reference.dt
         self.vel = DifferenceFilter(9, self.dt, options.velocity_cutoff_hz)
         self.cpt = options.counts_per_turn
+        self.geometry = robot.geometry
+        self._offset = nonzero_encoder_zeros(robot.geometry) is not None
         self.k = 0
         self.theta_d = reference.theta[0].copy()
 
+    def angles(self, counts: np.ndarray) -> np.ndarray:
+        """Joint angles (9,) rad of encoder counts: readings, then
+        :meth:`~sixplusthree.geometry.RobotGeometry.joint_angles` (the set's encoder zeros)."""
+        theta = angle_from_counts(counts, self.cpt)
+        return self.geometry.joint_angles(theta) if self._offset else theta
+
     def reset(self, counts: np.ndarray) -> None:
         """Start at the reference's first sample, the velocity filter at the motor angles of ``counts``."""
-        self.vel.reset(angle_from_counts(counts, self.cpt))
+        self.vel.reset(self.angles(counts))
         self.k = 0
 
     def cycle(self, counts: np.ndarray) -> np.ndarray:
         """One control period: the motor torques (9,) N m of eq. (43) from the encoder counts (9,)."""
-        theta = angle_from_counts(counts, self.cpt)
+        theta = self.angles(counts)
         w = self.vel.update(theta)
         k = min(self.k, len(self.ref) - 1)
         self.k += 1
@@ -276,6 +285,9 @@ class CollaborativeController:
         self.vel_switch = DifferenceFilter(9, dt, options.switch_cutoff_hz)
         self.ref_rate = DifferenceFilter(9, dt, options.velocity_cutoff_hz)
         self.cpt = options.counts_per_turn
+        self.geometry = robot.geometry
+        self._offset = nonzero_encoder_zeros(robot.geometry) is not None
+        self._encoder_zero = np.array(robot.geometry.encoder_zero if self._offset else np.zeros(9), dtype=float)
         self.p = np.asarray(p0, dtype=float).copy()
         self.Q = np.asarray(Q0, dtype=float).copy()
         self.beta = np.zeros(3)
@@ -294,7 +306,7 @@ class CollaborativeController:
     def reset(self, counts: np.ndarray) -> None:
         """Start in position control holding the motor angles of ``counts`` (the platform pose by
         the forward kinematics), the filters at rest."""
-        theta = angle_from_counts(counts, self.cpt)
+        theta = self.angles(counts)
         self.vel.reset(theta)
         self.vel_switch.reset(theta)
         self.ref_rate.reset(theta)
@@ -302,6 +314,12 @@ class CollaborativeController:
         self.p, self.Q, self.beta = self.fk.solve(theta, self.p, self.Q)
         self.switch.reset()
         self.mode = POSITION_CONTROL
+
+    def angles(self, counts: np.ndarray) -> np.ndarray:
+        """Joint angles (9,) rad of encoder counts: readings, then
+        :meth:`~sixplusthree.geometry.RobotGeometry.joint_angles` (the set's encoder zeros)."""
+        theta = angle_from_counts(counts, self.cpt)
+        return self.geometry.joint_angles(theta) if self._offset else theta
 
     def _beta_new(self, beta: np.ndarray) -> np.ndarray:
         b = np.array(SINGULARITY_AVOIDANCE_BETA, dtype=float)
@@ -317,11 +335,11 @@ class CollaborativeController:
         if self.compiled:
             theta = np.empty(9)
             f1, f2 = self.vel, self.vel_switch
-            _front(np.asarray(counts), self._scale, theta, f1.prev, f1.value, f1.a, (1.0 - f1.a) / f1.dt,
+            _front(np.asarray(counts), self._scale, self._encoder_zero, theta, f1.prev, f1.value, f1.a, (1.0 - f1.a) / f1.dt,
                    f2.prev, f2.value, f2.a, (1.0 - f2.a) / f2.dt)
             w, ws = f1.value, f2.value
         else:
-            theta = angle_from_counts(counts, self.cpt)
+            theta = self.angles(counts)
             w = self.vel.update(theta)
             ws = self.vel_switch.update(theta)
         try:

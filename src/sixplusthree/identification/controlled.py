@@ -36,7 +36,7 @@ def controlled_log(prior: Robot, truth: Robot, pi: np.ndarray, t: np.ndarray, th
     500 periods."""
     from ..control.controllers import PositionController
     from ..control.trajectory import Reference
-    from ..simulation.encoder import angle_from_counts
+    from ..simulation.encoder import angle_from_counts, nonzero_encoder_zeros
     from ..simulation.plant import Friction, PinocchioPlant
     from .estimate import central_difference
 
@@ -64,11 +64,13 @@ def controlled_log(prior: Robot, truth: Robot, pi: np.ndarray, t: np.ndarray, th
     tau = np.empty((n, 9))
     saturated = 0
     cpt = plant.counts_per_turn
+    zero = nonzero_encoder_zeros(prior.geometry)
     for k in range(n):
         counts = plant.encoders()
         command = ctrl.cycle(counts)
         th_true[k] = plant.theta()
-        th_log[k] = angle_from_counts(counts, cpt) if noise else th_true[k]
+        th_log[k] = (angle_from_counts(counts, cpt) if zero is None else prior.geometry.joint_angles(
+            angle_from_counts(counts, cpt))) if noise else th_true[k]  # the joint angles of the readings
         plant.step(command)
         tau[k] = plant.last_tau
         saturated += bool(plant.saturated.any())

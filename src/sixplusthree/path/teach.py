@@ -210,7 +210,7 @@ def teach(robot: Robot, options: TeachOptions = TeachOptions(), progress: bool =
     from ..kinematics.forward_fast import FastForward
     from ..kinematics.inverse_fast import FastInverse
     from ..model.configuration import configuration_from_pose
-    from ..simulation.encoder import angle_from_counts, counts_from_angle
+    from ..simulation.encoder import angle_from_counts, nonzero_encoder_zeros, reading_counts
     from ..simulation.loop import run_loop
     from ..simulation.plant import PinocchioPlant
 
@@ -218,6 +218,7 @@ def teach(robot: Robot, options: TeachOptions = TeachOptions(), progress: bool =
     P, R = options.intended()
     beta90 = [math.pi / 2] * 3
     ik = FastInverse(robot.geometry)
+    zero = nonzero_encoder_zeros(robot.geometry)
     for i, (p, Q) in enumerate(zip(P, R)):
         try:
             ik.solve(p, Q, beta90)
@@ -240,7 +241,9 @@ def teach(robot: Robot, options: TeachOptions = TeachOptions(), progress: bool =
     cpt = copts.counts_per_turn
     recorded, thetas, times = [], [], []
     for i, k in enumerate([0, *ends]):
-        th = angle_from_counts(counts_from_angle(arrays["theta"][k], cpt), cpt)
+        th = angle_from_counts(reading_counts(arrays["theta"][k], zero, cpt), cpt)  # what the controller read
+        if zero is not None:
+            th = robot.geometry.joint_angles(th)
         p, Q, b = fk.solve(th, arrays["position"][k], arrays["rotation"][k])
         recorded.append(PathWaypoint(np.asarray(p), _rpy(Q), "beta", np.asarray(b), label="start" if i == 0 else f"taught {i}"))
         thetas.append(th)

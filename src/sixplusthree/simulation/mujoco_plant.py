@@ -36,7 +36,7 @@ from ..dynamics.gravity import gravity_vector
 from ..errors import ParameterError
 from ..export.crosscheck import import_mujoco
 from ..export.mjcf import ROOT_BALL, ROOT_SLIDES, MjcfOptions, build_model
-from .encoder import counts_from_angle
+from .encoder import reading_counts
 from .plant import PlantBase
 
 if TYPE_CHECKING:
@@ -130,8 +130,8 @@ class MujocoPlant(PlantBase):
         return self.data.qvel[self.act_v].copy()
 
     def encoders(self) -> np.ndarray:
-        """(9,) int64 encoder counts (16384 per turn)."""
-        return counts_from_angle(self.data.qpos[self.act_q], self.counts_per_turn)
+        """(9,) int64 encoder counts (16384 per turn) of the readings (joint angle + encoder zero)."""
+        return reading_counts(self.data.qpos[self.act_q], self.encoder_zero, self.counts_per_turn)
 
     def platform_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """(p (3,) m, Q (3, 3)) of the platform frame."""

@@ -40,7 +40,7 @@ from ..jit import jit
 from ..kinematics.forward_fast import FastForward, assemble_in_place, assemble_kernel
 from ..model.assembly import closure_residual, solve_closure
 from ..orientation import quaternion_to_rotation
-from .encoder import COUNTS_PER_TURN, counts_from_angle
+from .encoder import COUNTS_PER_TURN, nonzero_encoder_zeros, reading_counts
 
 if TYPE_CHECKING:
     from ..model.loading import Robot
@@ -253,6 +253,7 @@ class PlantBase:
             self.counts_per_turn = motor_table(robot, "encoder_counts").astype(np.int64)
         except KeyError:
             self.counts_per_turn = np.full(9, COUNTS_PER_TURN, dtype=np.int64)
+        self.encoder_zero = nonzero_encoder_zeros(robot.geometry)  # (9,) rad or None: readings = joint angles + zeros
         self.last_tau = np.zeros(9)  # the saturated torque applied in the last step
         self.saturated = np.zeros(9, dtype=bool)
 
@@ -285,8 +286,9 @@ class PlantBase:
         return wrench if wrench.any() else None
 
     def encoders(self) -> np.ndarray:
-        """(9,) int64 encoder counts of the motor angles."""
-        return counts_from_angle(self.theta(), self.counts_per_turn)
+        """(9,) int64 encoder counts of the motor angles' readings (joint angle + the set's
+        encoder zero, :func:`~.encoder.reading_counts`)."""
+        return reading_counts(self.theta(), self.encoder_zero, self.counts_per_turn)
 
 
 class PinocchioPlant(PlantBase):
