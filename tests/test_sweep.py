@@ -5,7 +5,6 @@ that give the same metrics as the single library functions, record invalid desig
 from __future__ import annotations
 
 import json
-import math
 import os
 import socket
 import subprocess
@@ -80,6 +79,18 @@ def test_derive_sets_dotted_keys_and_key_tracks_everything():
     assert design_key(d, ["a"], Resolution(step_mm=20, step_deg=10)) == design_key(d, ["a"], Resolution(step_mm=20.0, step_deg=10.0))
     assert k != design_key(d, ["a", "b"], RES, version="0.0.0")
     assert k != design_key(derive(d, {"geometry.R_p": 0.1 + 1e-15}), ["a", "b"], RES)
+
+
+def test_key_tracks_the_metric_units(monkeypatch):
+    """A stored value in an old unit is never reused: the key holds each metric's unit."""
+    import dataclasses
+
+    from sixplusthree.sweep import metrics as M
+
+    d = derive(load_base("prototype")[0], {})
+    k = design_key(d, ["min_tilt"], RES)
+    monkeypatch.setitem(M.METRICS, "min_tilt", dataclasses.replace(M.METRICS["min_tilt"], unit="deg"))
+    assert design_key(d, ["min_tilt"], RES) != k
 
 
 def test_pareto_mask():
@@ -191,8 +202,8 @@ def test_workspace_and_dynamics_metrics_equal_the_single_commands(cluster_client
         t = json.loads((tmp_path / f"t{k}" / "summary.json").read_text())
         o = json.loads((tmp_path / f"o{k}" / "summary.json").read_text())
         assert d["metrics"]["workspace_volume"] == t["volume_m3"] and t["volume_m3"] > 0
-        assert d["metrics"]["min_tilt"] == math.degrees(o["zero_torsion_min_tilt_rad"])
-        assert d["metrics"]["torsion_span"] == math.degrees(o["torsion_span_rad"])
+        assert d["metrics"]["min_tilt"] == o["zero_torsion_min_tilt_rad"]
+        assert d["metrics"]["torsion_span"] == o["torsion_span_rad"]
         robot = load_robot(load_parameters(f, warn=False))
         p = ik_grid(RES.torque_step_mm * 1e-3)
         beta = np.array(robot.params.redundancy.beta)

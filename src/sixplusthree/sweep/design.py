@@ -120,11 +120,15 @@ def _canonical(obj: Any) -> Any:
 
 
 def design_key(mapping: dict, metrics: list[str] | tuple[str, ...], resolution, version: str | None = None) -> str:
-    """SHA-256 (hex) of the derived mapping, the sorted metric names, the resolution and the version."""
+    """SHA-256 (hex) of the derived mapping, the sorted metric names with their units, the resolution
+    and the version (a metric whose unit changes is computed again, never mixed with old values)."""
+    from .metrics import METRICS  # metrics imports this module
+
     res = {k: float(v) if isinstance(v, int) and not isinstance(v, bool) else v for k, v in asdict(resolution).items()}
     doc = {
         "parameters": _canonical(mapping),
         "metrics": sorted(metrics),
+        "units": {m: METRICS[m].unit for m in sorted(metrics) if m in METRICS},
         "resolution": _canonical(res),  # 20 and 20.0 mm are one resolution
         "version": version or package_version(),
     }

@@ -337,22 +337,21 @@ def type_one_rays(ctx: DesignContext, res: Resolution) -> float:
     return counts.get("type_I", 0) / total if total else 0.0
 
 
-@register("min_tilt", unit="deg", goal="max", requires=("sixplusthree.workspace.orientational",),
-          description="worst-direction largest tilt at zero torsion, p = (0, 0, 350) mm (zero_torsion_min_tilt_rad in deg, Fig. 5)")
+@register("min_tilt", unit="rad", goal="max", requires=("sixplusthree.workspace.orientational",),
+          description="worst-direction largest tilt at zero torsion, p = (0, 0, 350) mm (zero_torsion_min_tilt_rad, Fig. 5)")
 def min_tilt(ctx: DesignContext, res: Resolution) -> float:
-    """Worst-azimuth largest tilt at zero torsion (deg, Fig. 5)."""
+    """Worst-azimuth largest tilt at zero torsion (rad, Fig. 5)."""
     v = _orientational(ctx, res)["zero_torsion_min_tilt_rad"]
-    v = None if v is None else math.degrees(v)
     if v is None:
         raise ValueError("the zero-torsion section is infeasible at the reference position")
-    return v
+    return float(v)
 
 
-@register("torsion_span", unit="deg", goal="max", requires=("sixplusthree.workspace.orientational",),
-          description="span of reachable torsion at p = (0, 0, 350) mm (torsion_span_rad in deg, Fig. 4; paper 220 deg)")
+@register("torsion_span", unit="rad", goal="max", requires=("sixplusthree.workspace.orientational",),
+          description="span of reachable torsion at p = (0, 0, 350) mm (torsion_span_rad, Fig. 4; paper 220 deg)")
 def torsion_span(ctx: DesignContext, res: Resolution) -> float:
-    """Torsion span at the reference position (deg, Fig. 4)."""
-    return math.degrees(_orientational(ctx, res)["torsion_span_rad"])
+    """Torsion span at the reference position (rad, Fig. 4)."""
+    return float(_orientational(ctx, res)["torsion_span_rad"])
 
 
 # --------------------------------------------------------------- metrics of the dynamics study
