@@ -36,7 +36,7 @@ def test_noise_free_recovery(noise_free):
     assert s["position_error_rms_after_m"] < 1e-9 and s["position_error_max_after_m"] < 1e-9
     assert s["orientation_error_rms_after_rad"] < 1e-9
     pe = s["parameter_error_max"]
-    # entries not touched by the weakly identifiable l6 + l7 direction held at nominal: to 1e-8 of 1 mm / 1 rad
+    # entries without a component in the unidentifiable combinations: to 1e-8 of the lengths (0.1 to 0.3 m)
     for k in ("F_offset_m", "d_offset_m", "l2_m", "l3_m", "l4_m"):
         assert pe[k] < 1e-11 * 1e3, (k, pe[k])
     assert pe["e1_tilt_rad"] < 1e-8
@@ -44,6 +44,53 @@ def test_noise_free_recovery(noise_free):
     assert {"leg1.l_e1", "leg2.l_e1", "leg3.l_e1"} <= set(s["unidentifiable_parameters"])
     assert all(n + "_m" not in s["identified_parameters"] for n in s["unidentifiable_parameters"])
     assert "leg2.F_offset.x_m" in s["identified_parameters"] and "encoder_zero.theta_11_rad" in s["identified_parameters"]
+    # the combinations are named: l6 + l7 of each leg (a nearly parallelogram five-bar), and the l_e1
+    # (the three l6 + l7 directions have nearby singular values and may mix between legs)
+    combos = s["unidentifiable_combinations"]
+    terms = [[t.split()[-1] for t in c.split(" + ")] for c in combos]
+    five_bar = [t for t in terms if all(n.endswith((".l6", ".l7")) for n in t)]
+    assert len(five_bar) == 3 and sum(all(n.endswith(".l_e1") for n in t) for t in terms) == 3, combos
+    assert {f"leg{i}.{k}" for i in (1, 2, 3) for k in ("l6", "l7")} <= {n for t in five_bar for n in t}, combos
+    report = (noise_free / "id" / "report.md").read_text()
+    assert all(c in report for c in combos)
+
+
+def test_noise_free_error_lies_in_the_unidentifiable_combinations(noise_free):
+    """Every identifiable combination is recovered: the error of the estimate (robot, setup and
+    the nuisance angles), scaled by the typical errors, has no component on the identifiable
+    subspace (the leading right singular vectors of the scaled reduced identification Jacobian,
+    at the midpoint between truth and estimate, where r(estimate) - r(truth) = J e to third
+    order) beyond 1e-8 of the true deviation's size. What is left (l6 + l7 per leg, l_e1: about
+    a millimetre here) is what the measurements cannot tell."""
+    import csv
+
+    from sixplusthree.calibration.evaluate import forward_poses
+
+    params = load_parameters("prototype")
+    sim = json.loads((noise_free / "sim" / "summary.json").read_text())
+    ids = json.loads((noise_free / "id" / "summary.json").read_text())
+    meas = M.read_measurements(noise_free / "sim" / "measurements.csv")
+    truth = sets.to_vector(load_parameters(noise_free / "sim" / "truth.yaml").per_leg)
+    est = sets.to_vector(load_parameters(noise_free / "id" / "calibrated.yaml").per_leg)
+    setup_true = M.Setup(np.array([sim["setup"][MO.unit_name(n)] for n in M.SETUP_NAMES]))
+    setup_est = M.Setup(np.array([ids["identified_parameters"][MO.unit_name(n)] for n in M.SETUP_NAMES]))
+    with open(noise_free / "sim" / "poses.csv") as f:
+        beta_true = np.array([[float(r[f"beta{i}_rad"]) for i in (1, 2, 3)] for r in csv.DictReader(f)])
+    model = MO.IdentificationModel(params, meas, np.array([n not in MO.FRAME_FIXED for n in sets.names()]),
+                                   np.zeros(sets.SIZE))
+    _, _, beta_est = forward_poses(model.geometry(est), meas.readings, params.redundancy.beta_limits)
+    x_true, x_est = model.pack(truth, setup_true, beta_true), model.pack(est, setup_est, beta_est)
+    assert np.abs(model.residuals(x_true)).max() < 1e-13 and np.abs(model.residuals(x_est)).max() < 1e-9
+    m = model.n_robot + model.n_setup
+    scale = model.x_scale()[:m]
+    e = (x_est - x_true)[:m] / scale
+    Jr = MO.reduced_jacobian(model, model.jacobian(0.5 * (x_true + x_est), step=1e-4))
+    _, sv, Vt = np.linalg.svd(Jr)
+    rank = ids["identification_rank"]
+    assert sv[rank - 1] > 1e-4 * sv[0] > sv[rank]
+    size = np.linalg.norm(truth[model.free] / scale[:model.n_robot])
+    assert np.linalg.norm(Vt[:rank] @ e) < 1e-8 * size, np.linalg.norm(Vt[:rank] @ e) / size
+    assert np.linalg.norm(Vt[rank:] @ e) > 1e3 * np.linalg.norm(Vt[:rank] @ e)  # the error is real, and unidentifiable
 
 
 def test_calibrated_set_is_loadable_and_evaluates(noise_free, cli):

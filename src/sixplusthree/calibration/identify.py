@@ -104,12 +104,20 @@ class IdentifyResult:
         return s
 
 
+#: central-difference step of the identification Jacobian, in typical errors (1 um, 1e-5 rad):
+#: near the optimum for double precision (the truncation error ~ h^2, the rounding error of the
+#: residuals ~ 1e-16 / h). The model's default, 1e-7 (0.1 nm), left rounding errors of 1e-6 of
+#: the Jacobian, which tilted the weak l6 + l7 directions into the identifiable ones: noise-free,
+#: the identifiable part of the error was 3e-5 typical errors instead of 1e-7.
+JACOBIAN_STEP = 1e-3
+
+
 def _solve(model: IdentificationModel, x0: np.ndarray, max_iterations: int) -> np.ndarray:
     from scipy.optimize import least_squares
 
     # MINPACK's Levenberg-Marquardt (QR of the Jacobian): the trust-region reflective solver's
     # dense SVD per step cost seconds here
-    sol = least_squares(model.residuals, x0, jac=lambda x: model.jacobian(x), x_scale=model.x_scale(),
+    sol = least_squares(model.residuals, x0, jac=lambda x: model.jacobian(x, JACOBIAN_STEP), x_scale=model.x_scale(),
                         method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=max_iterations)
     return sol.x
 
@@ -141,7 +149,7 @@ def analyse(params: RobotParameters, options: IdentifyOptions) -> Analysis:
     _, setup0, beta0, rv0 = model0.split(_solve(model0, model0.pack(base, setup0, beta0, rv0), 50))
     model = IdentificationModel(params, meas, free, base)
     x = model.pack(base, setup0, beta0, rv0)
-    ident = identifiability(model.parameter_names(), reduced_jacobian(model, model.jacobian(x)))
+    ident = identifiability(model.parameter_names(), reduced_jacobian(model, model.jacobian(x, JACOBIAN_STEP)))
     return Analysis(before=before, model=model, x=x, ident=ident)
 
 
@@ -228,8 +236,12 @@ def write(result: IdentifyResult, out) -> None:
     if "orientation_error_rms_after_rad" in s:
         lines.append(f"| orientation error RMS (deg) | {np.degrees(s['orientation_error_rms_before_rad']):.4g} | "
                      f"{np.degrees(s['orientation_error_rms_after_rad']):.4g} |")
-    lines += ["", "Unidentifiable (held at nominal): " + (", ".join(s["unidentifiable_parameters"]) or "none") + ".", "",
-              "Frame-defining entries held at zero: " + ", ".join(FRAME_FIXED) + ".", "",
+    lines += ["", "Unidentifiable (held at nominal): " + (", ".join(s["unidentifiable_parameters"]) or "none") + ".", ""]
+    if s["unidentifiable_combinations"]:
+        lines += ["The combinations the measurements cannot tell (the null directions of the scaled reduced "
+                  "Jacobian, largest components; the estimate's error lies along them):", ""]
+        lines += [f"- {c}" for c in s["unidentifiable_combinations"]] + [""]
+    lines += ["Frame-defining entries held at zero: " + ", ".join(FRAME_FIXED) + ".", "",
               "![residuals](residuals.png)", "", "![singular values](singular_values.png)", ""]
     out.write("report.md", "\n".join(lines))
 
