@@ -81,16 +81,18 @@ def test_derive_sets_dotted_keys_and_key_tracks_everything():
     assert k != design_key(derive(d, {"geometry.R_p": 0.1 + 1e-15}), ["a", "b"], RES)
 
 
-def test_key_tracks_the_metric_units(monkeypatch):
-    """A stored value in an old unit is never reused: the key holds each metric's unit."""
+def test_key_tracks_the_metric_units():
+    """A stored value in an old unit is never reused: the planned design's key holds each metric's unit."""
     import dataclasses
 
-    from sixplusthree.sweep import metrics as M
+    from sixplusthree.sweep.metrics import METRICS
+    from sixplusthree.sweep.runner import plan
 
-    d = derive(load_base("prototype")[0], {})
-    k = design_key(d, ["min_tilt"], RES)
-    monkeypatch.setitem(M.METRICS, "min_tilt", dataclasses.replace(M.METRICS["min_tilt"], unit="deg"))
-    assert design_key(d, ["min_tilt"], RES) != k
+    base = load_base("prototype")[0]
+    m = METRICS["min_tilt"]
+    (now,) = plan(base, [{}], [m], RES)
+    (old,) = plan(base, [{}], [dataclasses.replace(m, unit="deg")], RES)
+    assert now.key != old.key
 
 
 def test_pareto_mask():

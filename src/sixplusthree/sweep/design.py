@@ -119,16 +119,16 @@ def _canonical(obj: Any) -> Any:
     return obj
 
 
-def design_key(mapping: dict, metrics: list[str] | tuple[str, ...], resolution, version: str | None = None) -> str:
-    """SHA-256 (hex) of the derived mapping, the sorted metric names with their units, the resolution
-    and the version (a metric whose unit changes is computed again, never mixed with old values)."""
-    from .metrics import METRICS  # metrics imports this module
-
+def design_key(mapping: dict, metrics: list[str] | tuple[str, ...], resolution, version: str | None = None,
+               units: dict[str, str] | None = None) -> str:
+    """SHA-256 (hex) of the derived mapping, the sorted metric names, their ``units`` ({name: unit},
+    so a metric whose unit changes is computed again, never mixed with old values), the resolution
+    and the version."""
     res = {k: float(v) if isinstance(v, int) and not isinstance(v, bool) else v for k, v in asdict(resolution).items()}
     doc = {
         "parameters": _canonical(mapping),
         "metrics": sorted(metrics),
-        "units": {m: METRICS[m].unit for m in sorted(metrics) if m in METRICS},
+        "units": dict(sorted((units or {}).items())),
         "resolution": _canonical(res),  # 20 and 20.0 mm are one resolution
         "version": version or package_version(),
     }

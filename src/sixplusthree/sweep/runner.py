@@ -47,10 +47,11 @@ def plan(base: dict, assignments: list[dict], metrics: list[Metric], resolution:
     designs once)."""
     version = package_version()
     names = [m.name for m in metrics]
+    units = {m.name: m.unit for m in metrics}
     tasks, seen = [], set()
     for a in assignments:
         mapping = derive(base, a)
-        key = design_key(mapping, names, resolution, version)
+        key = design_key(mapping, names, resolution, version, units)
         if key in seen:
             continue
         seen.add(key)
