@@ -187,6 +187,15 @@ class PerLeg:
     revolute centre d_i in the platform plane (platform frame); ``encoder_zero`` (9,) rad is the
     reading of each encoder when its joint is at the model's zero (motor order of eq. 17):
     joint angle = reading - encoder_zero (:meth:`sixplusthree.geometry.RobotGeometry.joint_angles`).
+
+    Optional (absent: zero, the keys of the first per-leg files): ``e2_tilt`` (3,) rad tilts the
+    coaxial five-bar axis e_i2 towards e_i1 (e_i2 = cos g e_i2' + sin g e_i1 with e_i2' the axis
+    perpendicular to e_i1; the five-bar plane is the plane normal to e_i2 through F_i and its
+    angles are measured from e_i1 projected on that plane); ``S_offset`` (3,) m puts the centre of
+    the spherical joint S_i off the five-bar plane, along e_i2; ``d_axis_tilt`` (3, 2) rad turns
+    the axis of the platform revolute i4 (and the direction beta_i = 0) in the platform frame by
+    the rotation vector ``a rho_i + b t_i`` (rho_i the outward radial direction of d_i, t_i =
+    z' x rho_i); ``d_offset_z`` (3,) m moves d_i off the platform plane (along z').
     """
 
     F_offset: tuple[tuple[float, float, float], ...]
@@ -200,9 +209,16 @@ class PerLeg:
     l7: tuple[float, float, float]
     d_offset: tuple[tuple[float, float], ...]
     encoder_zero: tuple[float, ...]
+    e2_tilt: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    S_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    d_axis_tilt: tuple[tuple[float, float], ...] = ((0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
+    d_offset_z: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 PER_LEG_LENGTHS = ("l_e1", "l2", "l3", "l4", "l5", "l6", "l7")
+#: per_leg keys that may be absent (zero): the five-bar axis tilt, the spherical-joint offset, the
+#: platform revolute's axis tilt and its offset off the platform plane
+PER_LEG_OPTIONAL = ("e2_tilt", "S_offset", "d_axis_tilt", "d_offset_z")
 
 
 @dataclass(frozen=True)
@@ -258,10 +274,10 @@ _OPTIONAL_TOP_KEYS = ("per_leg", "jig", "dynamics")
 _LINK_MASS_KEYS = ("link1", "link2", "link3", "link4", "link5", "link6", "platform")
 
 
-def _check_keys(section: str, data: Any, expected: tuple[str, ...]) -> dict:
+def _check_keys(section: str, data: Any, expected: tuple[str, ...], optional: tuple[str, ...] = ()) -> dict:
     if not isinstance(data, dict):
         raise ParameterError(f"parameter section '{section}' must be a mapping, got {type(data).__name__}")
-    missing = [k for k in expected if k not in data]
+    missing = [k for k in expected if k not in data and k not in optional]
     unknown = [k for k in data if k not in expected]
     if missing:
         raise ParameterError(f"missing key(s) in '{section}': {', '.join(missing)}")
@@ -563,13 +579,17 @@ def _vectors(section: str, key: str, value: Any, rows: int, cols: int, bound: st
 
 
 def _per_leg(d: Any, g: Geometry) -> PerLeg:
-    d = _check_keys("per_leg", d, _field_names(PerLeg))
+    d = _check_keys("per_leg", d, _field_names(PerLeg), optional=PER_LEG_OPTIONAL)  # optional: absent is zero
     vals = {
         "F_offset": _vectors("per_leg", "F_offset", d["F_offset"], 3, 3, "deviation"),
         "e1_tilt": _vectors("per_leg", "e1_tilt", d["e1_tilt"], 3, 2, "tilt"),
         "d_offset": _vectors("per_leg", "d_offset", d["d_offset"], 3, 2, "deviation"),
         "encoder_zero": _vectors("per_leg", "encoder_zero", d["encoder_zero"], 9, 0, "encoder_zero"),
     }
+    for k, cols, bound in (("e2_tilt", 0, "tilt"), ("S_offset", 0, "deviation"), ("d_axis_tilt", 2, "tilt"),
+                           ("d_offset_z", 0, "deviation")):
+        if k in d:
+            vals[k] = _vectors("per_leg", k, d[k], 3, cols, bound)
     for k in PER_LEG_LENGTHS:
         vals[k] = _vectors("per_leg", k, d[k], 3, 0, "deviation")
         for i, dv in enumerate(vals[k]):

@@ -120,7 +120,11 @@ def leg_forward(geom: RobotGeometry, actuated, fivebar="p") -> LegForward:
     # 3D: u(theta1) = cos(theta1) u_0 + sin(theta1) e2_0  (u_0, e2_0 perpendicular to e1)
     c1, s1_ = np.cos(t1)[..., None], np.sin(t1)[..., None]
     u = c1 * geom.u_0 + s1_ * geom.e2_0
-    r = geom.F + Sx[..., None] * geom.e1 + Sy[..., None] * u
+    if geom.planar_legs:
+        r = geom.F + Sx[..., None] * geom.e1 + Sy[..., None] * u
+    else:  # tilted e_i2 and S_i off the plane (geometry module doc): x along a_i, + h_i e_i2
+        e2, _, a = geom.plane_frame(t1)
+        r = geom.F + Sx[..., None] * a + Sy[..., None] * u + geom.S_offset[:, None] * e2
     q_e = _wrap(np.arctan2(Sy - Ey, Sx - Ex) - t2)
     q_k = _wrap(np.arctan2(Gy - Hy, Gx - Hx) - t3)
     score = np.where(pick1, s1, s2)
@@ -293,11 +297,63 @@ class ForwardResult:
         return self.status == OK
 
 
+def platform_residual(geom: RobotGeometry, r, p, Q):
+    """The full platform equations of S_i (..., 3, 3) at poses (p (..., 3), Q (..., 3, 3)), in m:
+    (..., 6) = per leg (|S_i - D_i|^2 - l4^2) / (2 l4) and (S_i - D_i) . Q n_i, with D_i = p + Q d_i
+    and n_i the axis of the platform revolute i4 (eq. 1 and 2 for any d_i and axis)."""
+    s = np.asarray(r, dtype=float) - p[..., None, :] - np.einsum("...jk,ik->...ij", Q, geom.d)
+    N = np.einsum("...jk,ik->...ij", Q, geom.platform_axes)
+    L = geom.legs.l4
+    f = (np.sum(s * s, axis=-1) - L**2) / (2.0 * L)
+    return np.concatenate([f, np.sum(s * N, axis=-1)], axis=-1)
+
+
+def platform_polish(geom: RobotGeometry, r, p, Q, tol: float = 1e-13, max_iter: int = 20):
+    """Newton on the full platform equations (:func:`platform_residual`, 6 x 6) from poses
+    (p (N, 3), Q (N, 3, 3)) near a solution: the route for a robot whose platform revolutes are
+    tilted or whose d_i leave the platform plane (``not geom.planar_platform``), where the planar
+    3-RPR problem is the nominal-plane approximation only. Q is updated by exp(delta) Q.
+
+    Returns (p, Q, beta (N, 3), residual (N,) max |equation| m, ok (N,) residual <= 1e-12 m)."""
+    from ..geometry import rotation_vector_matrix
+
+    r = np.asarray(r, dtype=float)
+    p, Q = np.array(p, dtype=float), np.array(Q, dtype=float)
+    L = geom.legs.l4
+    for _ in range(max_iter):
+        Qd = np.einsum("...jk,ik->...ij", Q, geom.d)
+        s = r - p[..., None, :] - Qd
+        N = np.einsum("...jk,ik->...ij", Q, geom.platform_axes)
+        res = np.concatenate([(np.sum(s * s, axis=-1) - L**2) / (2.0 * L), np.sum(s * N, axis=-1)], axis=-1)
+        err = np.max(np.abs(res), axis=-1)
+        if np.all(err <= tol):
+            break
+        # d s = -dp + Qd x delta; rows: d f_i = (-s . dp + (s x Qd) . delta) / l4,
+        # d g_i = -N . dp + (N x (Qd + s)) . delta
+        A = np.concatenate([np.concatenate([-s / L[:, None], np.cross(s, Qd) / L[:, None]], axis=-1),
+                            np.concatenate([-N, np.cross(N, Qd + s)], axis=-1)], axis=-2)
+        try:
+            step = np.linalg.solve(A, -res[..., None])[..., 0]
+        except np.linalg.LinAlgError:  # a singular pose in the batch (type II): least squares there
+            step = np.einsum("...ij,...j->...i", np.linalg.pinv(A), -res)
+        step = np.where((err > tol)[..., None], step, 0.0)
+        p = p + step[..., :3]
+        Q = np.einsum("...ij,...jk->...ik", rotation_vector_matrix(step[..., 3:]), Q)
+    res = platform_residual(geom, r, p, Q)
+    err = np.max(np.abs(res), axis=-1)
+    local = np.einsum("...kj,...ik->...ij", Q, r - p[..., None, :]) - geom.d  # Q^T (S_i - p) - d_i
+    beta = geom.beta_of(local)
+    return p, Q, beta, err, err <= 1e-12
+
+
 def platform_newton(geom: RobotGeometry, r, p0, Q0, tol: float = 1e-14, max_iter: int = 30):
     """Platform pose and beta from S_i (N, 3, 3) by Newton from a warm start (p0, Q0).
 
     The sign of n is the one nearer to the guess' normal Q0 z'. Returns
-    (p, Q, beta, status (N,), residual (N,) m).
+    (p, Q, beta, status (N,), residual (N,) m). With tilted platform revolutes or d_i off the
+    platform plane (``not geom.planar_platform``) the planar solution is that of the nominal-plane
+    approximation (d_i projected, axes z'), polished by :func:`platform_polish` on the full
+    equations; a pose whose polish does not reach 1e-12 m is NO_CONVERGENCE.
     """
     r = np.asarray(r, dtype=float)
     pp0 = plane_problem(r, 1.0)
@@ -306,6 +362,8 @@ def platform_newton(geom: RobotGeometry, r, p0, Q0, tol: float = 1e-14, max_iter
     cx, cy, phi = plane_guess(pp, p0, Q0)
     cx, cy, phi, err, ok = planar_newton(geom, pp.rho, cx, cy, phi, tol=tol, max_iter=max_iter)
     p, Q, beta = pose_from_plane(geom, pp, cx, cy, phi)
+    if not geom.planar_platform:
+        p, Q, beta, err, ok = platform_polish(geom, r, p, Q)
     status = np.where(pp.collinear, COLLINEAR, np.where(ok, OK, NO_CONVERGENCE))
     return p, Q, beta, status, err
 

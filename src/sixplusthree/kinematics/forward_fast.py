@@ -15,7 +15,9 @@ Where numba (PyPI ``numba``, optional) is installed, :meth:`FastForward.solve` r
 arithmetic compiled (:func:`_solve_kernel`, ~1 us instead of ~20 us of Python floats);
 ``FastForward(..., compiled=False)`` keeps the Python route, and the tests check that both agree.
 The kernel also returns the five-bar points G_i and the passive elbow and knee angles that the
-simulator's assembly needs (``last_legs``).
+simulator's assembly needs (``last_legs``). A robot with out-of-plane per-leg deviations (tilted
+e_i2, S_i off the five-bar plane, tilted platform revolutes, d_i off the platform plane) takes
+the numpy route instead (:func:`~.forward.forward_kinematics` with the full-equation polish).
 """
 
 from __future__ import annotations
@@ -71,6 +73,12 @@ class FastForward:
                                        np.array(self.parallelogram, dtype=float),
                                        [self.tol, self.step_tol, float(self.max_iter)]])
         self.last_legs = np.zeros((3, 2))  # (elbow, knee) angles of the last compiled solve, rad
+        # the out-of-plane deviations (tilted e_i2, S_i off the five-bar plane, tilted platform
+        # revolutes, d_i off the platform plane) are not in the float kernels: such a robot takes
+        # the numpy route (forward_kinematics with the full-equation polish), the same answers
+        self._geom = geom
+        self.exact_route = not (geom.planar_legs and geom.planar_platform)
+        self._fivebar = fivebar
 
     # ------------------------------------------------------------------ legs
     def _fivebar_general(self, i, t3, Ex, Ey, Hx, Hy):
@@ -119,6 +127,8 @@ class FastForward:
     # ------------------------------------------------------------------ platform
     def solve(self, th, p0, Q0):
         """(p (3,), Q (3, 3), beta (3,)) for nine motor angles, from the guess (p0, Q0)."""
+        if self.exact_route:
+            return self._solve_exact(th, p0, Q0)
         if self.compiled:
             status, leg, it, p, Q, beta, legs = _solve_kernel(
                 np.asarray(th, dtype=float), np.asarray(p0, dtype=float), np.asarray(Q0, dtype=float), self._consts)
@@ -128,6 +138,23 @@ class FastForward:
             self.last_legs = legs
             return p, Q, beta
         return self._solve_python(th, p0, Q0)
+
+    def _solve_exact(self, th, p0, Q0):
+        """:meth:`solve` for a robot with out-of-plane deviations: the numpy forward kinematics."""
+        from .forward import FK_REASONS as reasons
+        from .forward import OK, forward_kinematics
+
+        fk = forward_kinematics(self._geom, np.asarray(th, dtype=float)[None], np.asarray(p0, dtype=float)[None],
+                                np.asarray(Q0, dtype=float)[None], self._fivebar, tol=self.tol)
+        st = int(fk.status[0])
+        if st != OK:
+            leg = int(fk.leg[0])
+            where = f"leg {leg}: " if leg else ""
+            raise ForwardKinematicsError(f"forward kinematics failed: {where}{reasons[st]}", leg=leg or None,
+                                         reason=reasons[st])
+        self.iterations = 0
+        self.last_legs = np.stack([fk.legs.q_elbow[0], fk.legs.q_knee[0]], axis=-1)
+        return fk.position[0], fk.rotation[0], fk.beta[0]
 
     @staticmethod
     def _raise(status: int, leg: int):

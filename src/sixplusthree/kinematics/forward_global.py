@@ -26,6 +26,15 @@ equations hold to |f_i| / 2 l4 < 1e-12 m; duplicates are merged. If the triangle
 is congruent to that of the d_i, the platform has, besides the isolated solutions, a
 one-parameter family of poses (all s_i4 parallel, a type II singularity), reported as
 ``degenerate`` (:func:`congruent`). At most 6 isolated solutions per sign of n, 12 in all.
+
+A robot whose platform revolutes are tilted or whose d_i leave the platform plane
+(``not geom.planar_platform``, per-leg ``d_axis_tilt`` / ``d_offset_z``) is no longer exactly a
+planar 3-RPR: the sextic then solves the planar problem of the nominal-plane approximation (d_i
+projected on the plane, axes along z') globally, and every solution is polished by Newton's
+method on the full equations (:func:`.forward.platform_polish`: |S_i - D_i| = l_i4 and
+(S_i - D_i) . Q n_i = 0); only those that satisfy them to 1e-12 m are kept, duplicates merged.
+A real solution of the full equations with no approximate counterpart within Newton's basin (a
+pair of solutions born by the deviations near a singularity) would be missed.
 """
 
 from __future__ import annotations
@@ -313,11 +322,38 @@ def solve_planes(geom: RobotGeometry, r: np.ndarray) -> GlobalForward:
     valid[pose, col] = True
     residual = np.zeros((N, MAX_SOLUTIONS))
     residual[pose, col] = err
+    if not geom.planar_platform:
+        position, rotation, beta, residual, valid = _polish_exact(geom, r, position, rotation, beta, residual, valid)
     sign = np.where(valid, np.where(np.arange(MAX_SOLUTIONS) < 6, 1.0, -1.0), 0.0)
     count = valid.sum(axis=1)
     deg = degenerate.reshape(N, 2).any(axis=1)
     status = np.where(collinear, COLLINEAR, np.where((count == 0) & ~deg, NO_SOLUTION, OK))
     return GlobalForward(position, rotation, beta, sign, residual, valid, count, status, deg, r)
+
+
+def _polish_exact(geom: RobotGeometry, r, position, rotation, beta, residual, valid):
+    """Tilted platform revolutes or d_i off the platform plane: the sextic solved the planar
+    problem of the nominal-plane approximation; polish each of its solutions by Newton on the full
+    equations (:func:`.forward.platform_polish`), keep those that satisfy them to ACCEPT_TOL and
+    merge the ones that reached the same pose."""
+    from .forward import platform_polish
+
+    n_idx, s_idx = np.nonzero(valid)
+    if n_idx.size:
+        p_, Q_, b_, err, ok = platform_polish(geom, r[n_idx], position[n_idx, s_idx], rotation[n_idx, s_idx])
+        ok &= err < ACCEPT_TOL
+        position[n_idx, s_idx], rotation[n_idx, s_idx], beta[n_idx, s_idx] = p_, Q_, b_
+        residual[n_idx, s_idx] = err
+        valid[n_idx, s_idx] = ok
+    for k, j in zip(*np.nonzero(valid), strict=True):  # duplicates: the same pose reached twice
+        for m in range(j):
+            if valid[k, m] and np.max(np.abs(position[k, m] - position[k, j])) < 1e-9 and \
+                    np.max(np.abs(rotation[k, m] - rotation[k, j])) < 1e-9:
+                valid[k, j] = False
+                break
+    for a in (position, rotation, beta, residual):
+        a[~valid] = 0.0
+    return position, rotation, beta, residual, valid
 
 
 class _Scaled:

@@ -110,9 +110,12 @@ def spherical_centres_from_pose(geom: RobotGeometry, position, rotation, beta) -
     Q = np.asarray(rotation, dtype=float)
     ang = geom.phi + np.asarray(beta, dtype=float)
     w = np.empty(ang.shape + (3,))
-    w[..., 0] = geom.d[:, 0] + geom.legs.l4 * np.cos(ang)
-    w[..., 1] = geom.d[:, 1] + geom.legs.l4 * np.sin(ang)
-    w[..., 2] = geom.d[:, 2]
+    if geom.planar_platform:
+        w[..., 0] = geom.d[:, 0] + geom.legs.l4 * np.cos(ang)
+        w[..., 1] = geom.d[:, 1] + geom.legs.l4 * np.sin(ang)
+        w[..., 2] = geom.d[:, 2]
+    else:  # tilted platform revolutes (RobotGeometry.beta_direction)
+        w[...] = geom.d + geom.legs.l4[:, None] * geom.beta_direction(np.asarray(beta, dtype=float))
     return p[..., None, :] + w @ np.swapaxes(Q, -1, -2)
 
 

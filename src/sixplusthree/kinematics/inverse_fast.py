@@ -49,11 +49,17 @@ class FastInverse:
         L = geom.legs
         self.lengths = [tuple(float(getattr(L, k)[i]) for k in ("l2", "l3", "l4", "l5", "l6", "l7")) for i in range(3)]
         self.eps = eps
+        # out-of-plane deviations (geometry module doc): platform revolute frames R4_i, the tilt
+        # g_i of e_i2 (cos, sin) and the offset h_i of S_i; at zero they change no bit
+        self.R4 = [tuple(tuple(map(float, row)) for row in R) for R in geom.R4]
+        self.cg = [math.cos(float(g)) for g in geom.e2_tilt]
+        self.sg = [math.sin(float(g)) for g in geom.e2_tilt]
+        self.h = [float(v) for v in geom.S_offset]
         self.compiled = HAVE_NUMBA if compiled is None else bool(compiled and HAVE_NUMBA)
         # the kernel's constants in one array (one argument: numba's dispatch costs per argument)
         self._consts = np.concatenate([np.ravel(self.F), np.ravel(self.e1), np.ravel(self.u0), np.ravel(self.d),
                                        self.phi, self.sgn1, self.sgne, np.array(self.want_p, dtype=float),
-                                       np.ravel(self.lengths), [eps]])
+                                       np.ravel(self.lengths), [eps], np.ravel(self.R4), self.cg, self.sg, self.h])
         self._out = np.zeros(9)
 
     def solve(self, p, Q, beta):
@@ -80,17 +86,20 @@ class FastInverse:
         Q = Q.tolist() if hasattr(Q, "tolist") else Q
         beta = beta.tolist() if hasattr(beta, "tolist") else beta
         cos, sin, atan2, sqrt = math.cos, math.sin, math.atan2, math.sqrt
-        (q00, q01, _), (q10, q11, _), (q20, q21, _) = Q
+        (q00, q01, q02), (q10, q11, q12), (q20, q21, q22) = Q
         out = [0.0] * 9
         for i in range(3):
             l2, l3, l4, l5, l6, l7 = self.lengths[i]
             a = self.phi[i] + beta[i]
-            dx, dy, _ = self.d[i]
-            lx, ly = dx + l4 * cos(a), dy + l4 * sin(a)  # d_i - s_i4 in the platform frame (z' = 0)
+            dx, dy, dz = self.d[i]
+            ca, sa = cos(a), sin(a)
+            (r00, r01, _), (r10, r11, _), (r20, r21, _) = self.R4[i]
+            # d_i - s_i4 in the platform frame (eq. 36 with the revolute frame R4_i)
+            lx, ly, lz = dx + l4 * (r00 * ca + r01 * sa), dy + l4 * (r10 * ca + r11 * sa), dz + l4 * (r20 * ca + r21 * sa)
             F, e1, u0 = self.F[i], self.e1[i], self.u0[i]
-            wx = p[0] + q00 * lx + q01 * ly - F[0]
-            wy = p[1] + q10 * lx + q11 * ly - F[1]
-            wz = p[2] + q20 * lx + q21 * ly - F[2]
+            wx = p[0] + q00 * lx + q01 * ly + q02 * lz - F[0]
+            wy = p[1] + q10 * lx + q11 * ly + q12 * lz - F[1]
+            wz = p[2] + q20 * lx + q21 * ly + q22 * lz - F[2]
             x = wx * e1[0] + wy * e1[1] + wz * e1[2]
             px, py, pz = wx - x * e1[0], wy - x * e1[1], wz - x * e1[2]
             rho = sqrt(px * px + py * py + pz * pz)
@@ -104,6 +113,13 @@ class FastInverse:
             cz = u0[0] * ty - u0[1] * tx
             t1 = atan2(cx * e1[0] + cy * e1[1] + cz * e1[2], u0[0] * tx + u0[1] * ty + u0[2] * tz)
             y = s * rho
+            # tilted e_i2, S_i off the plane: theta1 + delta (kinematics.leg.leg_inverse)
+            sd = s * (self.sg[i] * x - self.h[i]) / (self.cg[i] * rho)
+            if abs(sd) > 1.0:
+                raise UnreachablePoseError(f"pose unreachable: leg {i + 1}: {REASONS[OUT_OF_REACH]}", leg=i + 1,
+                                           reason=REASONS[OUT_OF_REACH])
+            t1 += math.asin(sd)
+            x, y = self.cg[i] * x + self.sg[i] * y * sd, y * sqrt(1.0 - sd * sd)
             ce = (x * x + y * y - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
             if abs(ce) > 1.0:
                 raise UnreachablePoseError(f"pose unreachable: leg {i + 1}: {REASONS[OUT_OF_REACH]}", leg=i + 1,
@@ -136,21 +152,28 @@ class FastInverse:
 def _solve_kernel(p, Q, beta, C, out):
     """:meth:`FastInverse._solve_python` compiled, the nine angles written into out (9,).
 
-    C the constants of ``FastInverse._consts`` (F, e1, u0, d, phi, branch signs, lengths, eps).
+    C the constants of ``FastInverse._consts`` (F, e1, u0, d, phi, branch signs, lengths, eps,
+    the platform revolute frames R4, cos and sin of the e_i2 tilts, the S_i offsets).
     Returns 0, or 4 * leg + reason (TYPE_I, OUT_OF_REACH or FIVEBAR_OPEN of ``leg``) for the
     first leg that cannot reach the pose."""
     F, e1, u0, d = C[0:9].reshape(3, 3), C[9:18].reshape(3, 3), C[18:27].reshape(3, 3), C[27:36].reshape(3, 3)
     phis, sgn1, sgne, want_p = C[36:39], C[39:42], C[42:45], C[45:48]
     lens = C[48:66].reshape(3, 6)
     eps = C[66]
+    R4 = C[67:94].reshape(3, 3, 3)
+    cgs, sgs, hs = C[94:97], C[97:100], C[100:103]
     q00, q01, q10, q11, q20, q21 = Q[0, 0], Q[0, 1], Q[1, 0], Q[1, 1], Q[2, 0], Q[2, 1]
+    q02, q12, q22 = Q[0, 2], Q[1, 2], Q[2, 2]
     for i in range(3):
         l2, l3, l4, l5, l6, l7 = lens[i, 0], lens[i, 1], lens[i, 2], lens[i, 3], lens[i, 4], lens[i, 5]
         a = phis[i] + beta[i]
-        lx, ly = d[i, 0] + l4 * math.cos(a), d[i, 1] + l4 * math.sin(a)
-        wx = p[0] + q00 * lx + q01 * ly - F[i, 0]
-        wy = p[1] + q10 * lx + q11 * ly - F[i, 1]
-        wz = p[2] + q20 * lx + q21 * ly - F[i, 2]
+        ca, sa = math.cos(a), math.sin(a)
+        lx = d[i, 0] + l4 * (R4[i, 0, 0] * ca + R4[i, 0, 1] * sa)
+        ly = d[i, 1] + l4 * (R4[i, 1, 0] * ca + R4[i, 1, 1] * sa)
+        lz = d[i, 2] + l4 * (R4[i, 2, 0] * ca + R4[i, 2, 1] * sa)
+        wx = p[0] + q00 * lx + q01 * ly + q02 * lz - F[i, 0]
+        wy = p[1] + q10 * lx + q11 * ly + q12 * lz - F[i, 1]
+        wz = p[2] + q20 * lx + q21 * ly + q22 * lz - F[i, 2]
         ex, ey, ez = e1[i, 0], e1[i, 1], e1[i, 2]
         x = wx * ex + wy * ey + wz * ez
         px, py, pz = wx - x * ex, wy - x * ey, wz - x * ez
@@ -165,6 +188,11 @@ def _solve_kernel(p, Q, beta, C, out):
         cz = ux * ty - uy * tx
         t1 = math.atan2(cx * ex + cy * ey + cz * ez, ux * tx + uy * ty + uz * tz)
         y = s * rho
+        sd = s * (sgs[i] * x - hs[i]) / (cgs[i] * rho)
+        if abs(sd) > 1.0:
+            return 4 * i + OUT_OF_REACH
+        t1 += math.asin(sd)
+        x, y = cgs[i] * x + sgs[i] * y * sd, y * math.sqrt(1.0 - sd * sd)
         ce = (x * x + y * y - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
         if abs(ce) > 1.0:
             return 4 * i + OUT_OF_REACH

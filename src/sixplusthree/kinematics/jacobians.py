@@ -34,13 +34,15 @@ def leg_vectors(geom: RobotGeometry, theta1, theta2, q_elbow, theta3, q_knee) ->
     """Fig. 2 vectors from the five leg joint angles (each (..., 3), rad)."""
     pts = geom.leg_points(theta1, theta2, q_elbow, theta3, q_knee)
     F, E, S, G, H = pts["F"], pts["E"], pts["S"], pts["G"], pts["H"]
+    # s3: the in-plane part of E -> S (S_i may sit h_i off the five-bar plane along e_i2)
+    s3 = S - E if geom.planar_legs else S - E - geom.S_offset[:, None] * pts["e2"]
     return LegVectors(
         r=S,
         s1=F,
         e1=np.broadcast_to(geom.e1, S.shape),
         e2=pts["e2"],
         s2=E - F,
-        s3=S - E,
+        s3=s3,
         s5=G - H,
         s6=H - F,
         s7=G - E,
@@ -56,8 +58,14 @@ def leg_jacobians(geom: RobotGeometry, lv: LegVectors) -> tuple[np.ndarray, np.n
     w32 = (1.0 + k) * dot(lv.s5, cross(lv.s2, lv.e2))
     w33 = dot(lv.s5, cross(lv.e2, lv.s6))
     z = np.zeros_like(w11)
+    w21 = w31 = z
+    if not geom.planar_legs:
+        # theta1 moves S_i by e1 x (r - s1), which leaves e_i2 once e_i2 leans towards e_i1 or S_i
+        # is off the plane: the first column of W_i is then J_i (e1 x (r - s1)), w11 as above
+        t = cross(lv.e1, lv.r - lv.s1)
+        w21, w31 = dot(lv.s3, t), -k * dot(lv.s5, t)
     Wi = np.stack(
-        [np.stack([w11, z, z], -1), np.stack([z, w22, z], -1), np.stack([z, w32, w33], -1)], axis=-2
+        [np.stack([w11, z, z], -1), np.stack([w21, w22, z], -1), np.stack([w31, w32, w33], -1)], axis=-2
     )
     return Ji, Wi
 
@@ -68,11 +76,19 @@ def leg_jacobian_M(geom: RobotGeometry, lv: LegVectors) -> np.ndarray:
     return np.linalg.solve(Ji, Wi)
 
 
-def platform_jacobian(p: np.ndarray, Q: np.ndarray, d: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """J of eq. (31), (..., 6, 6). p (..., 3), Q (..., 3, 3), d (3, 3) in O', r = S_i (..., 3, 3)."""
+def _axes(Q: np.ndarray, axes, shape) -> np.ndarray:
+    """The world axis of each platform revolute: Q z' (eq. 20), or Q n_i for tilted ones."""
+    if axes is None:
+        return np.broadcast_to(Q[..., None, :, 2], shape)
+    return np.einsum("...jk,ik->...ij", Q, axes)
+
+
+def platform_jacobian(p: np.ndarray, Q: np.ndarray, d: np.ndarray, r: np.ndarray, axes=None) -> np.ndarray:
+    """J of eq. (31), (..., 6, 6). p (..., 3), Q (..., 3, 3), d (3, 3) in O', r = S_i (..., 3, 3);
+    ``axes`` (3, 3) the platform revolute axes in O' (``RobotGeometry.platform_axes``; None: z')."""
     Qd = np.einsum("...jk,ik->...ij", Q, d)
     s4 = p[..., None, :] + Qd - r  # eq. (4)
-    n = np.broadcast_to(Q[..., None, :, 2], s4.shape)  # eq. (20)
+    n = _axes(Q, axes, s4.shape)  # eq. (20)
     c = Qd - s4  # eq. (25)
     row_a = np.concatenate([s4, cross(Qd, s4)], axis=-1)
     row_b = np.concatenate([n, cross(c, n)], axis=-1)
@@ -80,11 +96,13 @@ def platform_jacobian(p: np.ndarray, Q: np.ndarray, d: np.ndarray, r: np.ndarray
     return J.reshape(J.shape[:-3] + (6, 6))
 
 
-def actuation_jacobian(p: np.ndarray, Q: np.ndarray, d: np.ndarray, r: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """K of eq. (32), (..., 6, 9): rows k_i^T = s_i4^T M_i (eq. 8), k_{i+3}^T = n^T M_i (eq. 28)."""
+def actuation_jacobian(p: np.ndarray, Q: np.ndarray, d: np.ndarray, r: np.ndarray, M: np.ndarray,
+                       axes=None) -> np.ndarray:
+    """K of eq. (32), (..., 6, 9): rows k_i^T = s_i4^T M_i (eq. 8), k_{i+3}^T = n^T M_i (eq. 28);
+    ``axes`` as in :func:`platform_jacobian`."""
     Qd = np.einsum("...jk,ik->...ij", Q, d)
     s4 = p[..., None, :] + Qd - r
-    n = np.broadcast_to(Q[..., None, :, 2], s4.shape)
+    n = _axes(Q, axes, s4.shape)
     k_a = np.einsum("...i,...ij->...j", s4, M)  # (..., 3, 3)
     k_b = np.einsum("...i,...ij->...j", n, M)
     batch = k_a.shape[:-2]

@@ -107,6 +107,18 @@ def leg_inverse(geom: RobotGeometry, r: np.ndarray, branch=DEFAULT_BRANCH, eps: 
     target = sgn * w_perp
     theta1 = np.arctan2(dot(cross(geom.u_0, target), geom.e1), dot(geom.u_0, target))
     y = sgn * rho  # coordinate along u(theta1)
+    if not geom.planar_legs:
+        # e_i2 tilted by g towards e_i1, S_i at h along e_i2: w . e_i2(theta1) = h, the closed form
+        # a cos(theta1) + b sin(theta1) = c; from the in-plane root above, theta1 + delta with
+        # sin(delta) = sgn (sin(g) x - h) / (cos(g) rho), u_i still on the +-S_i side; then the
+        # in-plane coordinates along a_i = cos(g) e_i1 - sin(g) e_i2' and u_i
+        cg, sg, h = np.cos(geom.e2_tilt), np.sin(geom.e2_tilt), geom.S_offset
+        sd = sgn * (sg * x - h) / (cg * np.where(rho < eps, 1.0, rho))
+        status = np.where((status == OK) & (np.abs(sd) > 1.0), OUT_OF_REACH, status)
+        sd = np.clip(sd, -1.0, 1.0)
+        cd = np.sqrt(1.0 - sd * sd)
+        theta1 = theta1 + np.arcsin(sd)
+        x, y = cg * x + sg * sgn * rho * sd, y * cd
     # planar 2R: F -> E (l2) -> S (l3)
     L = geom.legs
     l2, l3 = L.l2, L.l3

@@ -49,8 +49,10 @@ def jacobians_from_joints(geom: RobotGeometry, position, rotation, joints: dict)
     lv = leg_vectors(geom, *(joints[j] for j in JOINTS))
     Ji, Wi = leg_jacobians(geom, lv)
     M = np.linalg.solve(Ji, Wi)  # eq. (16)
+    axes = None if geom.planar_platform else geom.platform_axes
     return VelocityJacobians(
-        J=platform_jacobian(p, Q, geom.d, lv.r), K=actuation_jacobian(p, Q, geom.d, lv.r, M), Ji=Ji, Wi=Wi, M=M, r=lv.r
+        J=platform_jacobian(p, Q, geom.d, lv.r, axes), K=actuation_jacobian(p, Q, geom.d, lv.r, M, axes),
+        Ji=Ji, Wi=Wi, M=M, r=lv.r
     )
 
 
@@ -80,6 +82,10 @@ class FastJacobians:
     """
 
     def __init__(self, geom: RobotGeometry):
+        # out-of-plane per-leg deviations (geometry module doc) break the reductions above: such
+        # a robot takes the numpy route (jacobians_from_joints), the same matrices
+        self._geom = geom
+        self.exact_route = not (geom.planar_legs and geom.planar_platform)
         self.F = [tuple(map(float, v)) for v in geom.F]
         self.e1 = [tuple(map(float, v)) for v in geom.e1]
         self.u0 = [tuple(map(float, v)) for v in geom.u_0]
@@ -91,6 +97,13 @@ class FastJacobians:
     def evaluate(self, position, rotation, theta1, theta2, q_elbow, theta3, q_knee):
         """(J, K) for p (3,) m, Q (3, 3) and the leg joint angles (each a length-3 sequence, rad)."""
         import math
+
+        if self.exact_route:
+            joints = {j: np.asarray(v, dtype=float)[None] for j, v in zip(JOINTS, (theta1, theta2, q_elbow, theta3, q_knee),
+                                                                            strict=True)}
+            vj = jacobians_from_joints(self._geom, np.asarray(position, dtype=float)[None],
+                                       np.asarray(rotation, dtype=float)[None], joints)
+            return vj.J[0], vj.K[0]
 
         cos, sin = math.cos, math.sin
         p = position.tolist() if hasattr(position, "tolist") else list(position)
