@@ -1,7 +1,9 @@
 <?xml version="1.0"?>
 <!-- One R(RR-RRR)S leg, opened at the five-bar revolute between links i3/i7 and i5, ending at S_i.
      Frames: leg{i}_mount at F_i (x outward radial, z up); the theta1 joint turns about e_i1;
-     the theta2/theta3 joint frames at F_i have x = e_i1, y = u_i, z = e_i2 (geometry.py). -->
+     the theta2/theta3 joint frames at F_i have x = e_i1, y = u_i, z = e_i2 (geometry.py); with a
+     per-leg e2_tilt, z = the tilted e_i2 and x = e_i1 projected on the five-bar plane, and S_i
+     sits S_offset along that z. -->
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro">
   <xacro:macro name="actuated_limit">
     <limit lower="${-2.0 * pi}" upper="${2.0 * pi}" effort="${M['torque_peak']}" velocity="${M['velocity_limit']}"/>
@@ -53,7 +55,7 @@
     </link>
     <joint name="${i}_theta2" type="revolute">
       <parent link="${i}_link1"/><child link="${i}_link2"/>
-      <origin xyz="${le1} 0 0" rpy="${sigma * pi / 2.0} 0 0"/>
+      <origin xyz="${le1} 0 0" rpy="${GL['fivebar_rpy'] if X is not None else '%s 0 0' % (sigma * pi / 2.0)}"/>
       <axis xyz="0 0 1"/>
       <xacro:actuated_limit/>
     </joint>
@@ -70,7 +72,7 @@
       <!-- the angle between s_i2 and s_i7 is pi - q_elbow: limits of Sec. VII-A -->
       <xacro:passive_limit lower="${pi - L['s2_s7_angle'][1]}" upper="${pi - L['s2_s7_angle'][0]}"/>
     </joint>
-    <xacro:anchor name="${i}_S_on_link3" parent="${i}_link3" xyz="${GL['l3']} 0 0"/>
+    <xacro:anchor name="${i}_S_on_link3" parent="${i}_link3" xyz="${GL['l3']} 0 ${GL['S_offset'] if X is not None else 0}"/>
     <xacro:anchor name="${i}_G_on_link3" parent="${i}_link3" xyz="${-GL['l7']} 0 0"/>
 
     <!-- link i6, driven by motor i3 (Appendix A, eq. A.20) -->
@@ -80,7 +82,7 @@
     </link>
     <joint name="${i}_theta3" type="revolute">
       <parent link="${i}_link1"/><child link="${i}_link6"/>
-      <origin xyz="${le1} 0 0" rpy="${sigma * pi / 2.0} 0 0"/>
+      <origin xyz="${le1} 0 0" rpy="${GL['fivebar_rpy'] if X is not None else '%s 0 0' % (sigma * pi / 2.0)}"/>
       <axis xyz="0 0 1"/>
       <xacro:actuated_limit/>
     </joint>

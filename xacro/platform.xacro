@@ -58,7 +58,7 @@
     </link>
     <joint name="leg${index}_beta" type="revolute">
       <parent link="platform"/><child link="leg${index}_link4"/>
-      <origin xyz="${GL['d_xyz'] if X is not None else '%s %s 0' % (G['R_p'] * cos(phi), G['R_p'] * sin(phi))}" rpy="0 0 ${phi}"/>
+      <origin xyz="${GL['d_xyz'] if X is not None else '%s %s 0' % (G['R_p'] * cos(phi), G['R_p'] * sin(phi))}" rpy="${GL['d_rpy'] if X is not None else '0 0 %s' % phi}"/>
       <axis xyz="0 0 1"/>
       <xacro:passive_limit lower="${P['redundancy']['beta_limits'][0]}" upper="${P['redundancy']['beta_limits'][1]}"/>
     </joint>

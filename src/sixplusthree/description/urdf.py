@@ -92,7 +92,9 @@ def per_leg_frames(params: RobotParameters) -> dict:
     """The per-leg frames and lengths the xacro model takes for a set with ``per_leg``
     corrections (:class:`~sixplusthree.geometry.RobotGeometry`): per leg the mount origin F_i,
     the first joint's origin and rpy in the mount frame (x along e_i1, the theta2/theta3 frames
-    then have z = e_i2), motor i1's placement, the link lengths and the platform point d_i (x, y)."""
+    then have z = e_i2), the theta2/theta3 joint rpy (e_i2 tilted towards e_i1), the offset of S_i
+    along e_i2, motor i1's placement, the link lengths, the platform point d_i and the frame of
+    its revolute (tilted axis)."""
     import numpy as np
     import pinocchio as pin
 
@@ -114,7 +116,13 @@ def per_leg_frames(params: RobotParameters) -> dict:
                "theta1_rpy": _xyz(pin.rpy.matrixToRpy(R1)),
                "motor1_xyz": _xyz(Rm.T @ (-(le1 + half) * e1)),
                "motor1_rpy": _xyz(pin.rpy.matrixToRpy(R1 @ Ry)),
-               "d_xyz": _xyz([geom.d[i, 0], geom.d[i, 1], 0.0])}
+               "d_xyz": _xyz(geom.d[i]),
+               # the beta joint's frame: x its beta = 0 direction, z its (tilted) axis
+               "d_rpy": _xyz(pin.rpy.matrixToRpy(geom.R4[i] @ Rm)),
+               # the theta2/theta3 joints: Rx(sigma pi / 2), then e_i2 tilted towards e_i1 by g
+               "fivebar_rpy": _xyz(pin.rpy.matrixToRpy(pin.utils.rotate("x", geom.sigma * math.pi / 2.0)
+                                                      @ pin.utils.rotate("y", float(geom.e2_tilt[i])))),
+               "S_offset": float(geom.S_offset[i])}
         leg |= {k: float(getattr(geom.legs, k)[i]) for k in ("l_e1", "l2", "l3", "l4", "l5", "l6", "l7")}
         legs.append(leg)
     return {"legs": legs}

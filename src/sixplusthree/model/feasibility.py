@@ -137,7 +137,9 @@ class FeasibilityChecker:
         self.parallelogram = bool(np.isclose(g.l5, g.l2) and np.isclose(g.l6, g.l7))
         #: the compiled leg kernel (:func:`.capsules.leg_quantities`) for tree configurations;
         #: False: joints_from_configuration + :meth:`leg_state` (numpy, the reference)
-        self.compiled = capsules.HAVE_NUMBA
+        #: the compiled kernel has the five-bar plane normal to e_i2 through F_i with S_i in it and
+        #: e_i2 _|_ e_i1: a robot with out-of-plane per-leg deviations takes the numpy route
+        self.compiled = capsules.HAVE_NUMBA and getattr(g, "planar_legs", True)
         model = robot.model
         per_leg = lambda v: np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (3,)))  # noqa: E731
         self._leg_tables = (
