@@ -12,9 +12,11 @@ depend on leg i's parameters only (and on the setup and the pose): the Jacobian'
 so to the solver.
 
 Frame convention: the base frame is fixed by F_1, the y and z of F_2 and the z of F_3 (six
-entries of F_offset held at zero), the platform frame by d_1 and the y of d_2 (three entries of
-d_offset): without it a rigid motion of the base or of the platform frame would be
-indistinguishable from a change of the measurement frame or of the marker.
+entries of F_offset held at zero), the platform frame in the same way by d_1, the y of d_2 and
+the z' of every d_i (three entries of d_offset and the three of d_offset_z: the platform plane is
+the plane of the three revolute centres): without it a rigid motion of the base or of the
+platform frame would be indistinguishable from a change of the measurement frame or of the
+marker.
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ from .measurements import SETUP_NAMES, Measurements, Setup
 
 #: entries of the deviation vector held at zero: they define the base and platform frames
 FRAME_FIXED = ("leg1.F_offset.x", "leg1.F_offset.y", "leg1.F_offset.z", "leg2.F_offset.y", "leg2.F_offset.z",
-               "leg3.F_offset.z", "leg1.d_offset.x", "leg1.d_offset.y", "leg2.d_offset.y")
+               "leg3.F_offset.z", "leg1.d_offset.x", "leg1.d_offset.y", "leg2.d_offset.y",
+               "leg1.d_offset_z", "leg2.d_offset_z", "leg3.d_offset_z")
 UNREACHABLE_RESIDUAL = 1.0  # rad, the residual of a leg the IK cannot close (keeps the solver finite)
 
 

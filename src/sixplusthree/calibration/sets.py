@@ -2,9 +2,10 @@
 perturbations, and the YAML text of a loadable set (truth.yaml, calibrated.yaml).
 
 The deviation vector (:data:`KINDS`, SI) is the ``per_leg`` section of the
-parameter set flattened in a fixed order (51 numbers): F_offset (9, m), e1_tilt (6, rad), l_e1, l2..l7 (21, m),
-d_offset (6, m), encoder_zero (9, rad). :func:`names` gives each entry a name such as
-``leg2.F_offset.z`` or ``encoder_zero.theta_31``.
+parameter set flattened in a fixed order (66 numbers): F_offset (9, m), e1_tilt (6, rad), l_e1, l2..l7 (21, m),
+d_offset (6, m), encoder_zero (9, rad), then the out-of-plane deviations e2_tilt (3, rad),
+S_offset (3, m), d_axis_tilt (6, rad), d_offset_z (3, m). :func:`names` gives each entry a name
+such as ``leg2.F_offset.z``, ``encoder_zero.theta_31`` or ``leg1.d_axis_tilt.about_rho``.
 """
 
 from __future__ import annotations
@@ -19,7 +20,9 @@ from ..parameters import PER_LEG_LENGTHS, PerLeg, RobotParameters, check_name, p
 
 # (kind, size, unit): the blocks of the deviation vector, in order
 KINDS = (("F_offset", 9, "m"), ("e1_tilt", 6, "rad")) + tuple((k, 3, "m") for k in PER_LEG_LENGTHS) + (
-    ("d_offset", 6, "m"), ("encoder_zero", 9, "rad"))
+    ("d_offset", 6, "m"), ("encoder_zero", 9, "rad"),
+    ("e2_tilt", 3, "rad"), ("S_offset", 3, "m"), ("d_axis_tilt", 6, "rad"), ("d_offset_z", 3, "m"))
+_MATRIX_KINDS = ("F_offset", "e1_tilt", "d_offset", "d_axis_tilt")  # (3, n) per leg
 SIZE = sum(n for _, n, _ in KINDS)
 
 
@@ -33,6 +36,8 @@ def names() -> list[str]:
             out += [f"leg{i + 1}.e1_tilt.{c}" for i in range(3) for c in ("about_u", "about_e2")]
         elif kind == "d_offset":
             out += [f"leg{i + 1}.d_offset.{c}" for i in range(3) for c in "xy"]
+        elif kind == "d_axis_tilt":
+            out += [f"leg{i + 1}.d_axis_tilt.{c}" for i in range(3) for c in ("about_rho", "about_t")]
         elif kind == "encoder_zero":
             out += [f"encoder_zero.theta_{i + 1}{j + 1}" for i in range(3) for j in range(3)]
         else:
@@ -64,7 +69,7 @@ def from_vector(x: np.ndarray) -> PerLeg:
     for kind, n, _ in KINDS:
         block = x[o:o + n]
         o += n
-        if kind in ("F_offset", "e1_tilt", "d_offset"):
+        if kind in _MATRIX_KINDS:
             out[kind] = tuple(tuple(float(v) for v in row) for row in block.reshape(3, -1))
         else:
             out[kind] = tuple(float(v) for v in block)

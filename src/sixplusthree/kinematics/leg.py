@@ -14,6 +14,9 @@ label ``t/e/f`` (e.g. ``+/outer/p``) has three parts:
   theta_i3, q_knee -> their negatives). **``+/e/f`` and ``-/e/f`` put every joint of the leg at
   the same points** (F_i, the elbow, S_i, the five-bar joints); only link i1, with the motors
   i2 and i3 on it, is turned by pi about e_i1. So 8 labels give 4 distinct sets of joint points.
+  (With a five-bar axis leaning towards e_i1 or S_i off the five-bar plane, per-leg ``e2_tilt``
+  / ``S_offset``, ``-`` is the other root of the closed form a cos(theta_i1) + b sin(theta_i1) = c
+  and its joint points differ from those of ``+`` by about that deviation.)
 
 The prototype's working mode (default) is ``("+", "outer", "p")``. Arrays: r has shape (..., 3, 3)
 (batch, leg, xyz); outputs have shape (..., 3) per joint.
