@@ -203,6 +203,16 @@ def test_per_leg_urdf_closure(per_leg_file):
     for k in range(5):
         res = solve_pose(robot, p[k], Q[k], beta[k])
         assert res.residual < 1e-10
+    # the simulator's assembly (compiled FastForward kernel, the full platform equations; and the
+    # Python route) closes the loops without a Newton polish
+    from sixplusthree.simulation.plant import ClosedAssembly
+
+    th = solve_batch(robot.geometry, p, Q, beta).actuated
+    for compiled in (True, False):
+        asm = ClosedAssembly(robot, solve_pose(robot, p[0], Q[0], beta[0]).q, compiled=compiled)
+        for k in range(1, 5):
+            asm.update(th[0] + 0.02 * (th[k] - th[0]))
+            assert asm.residual < 1e-10 and asm.polished == 0
 
 
 def test_nominal_urdf_unchanged():

@@ -15,9 +15,11 @@ Where numba (PyPI ``numba``, optional) is installed, :meth:`FastForward.solve` r
 arithmetic compiled (:func:`_solve_kernel`, ~1 us instead of ~20 us of Python floats);
 ``FastForward(..., compiled=False)`` keeps the Python route, and the tests check that both agree.
 The kernel also returns the five-bar points G_i and the passive elbow and knee angles that the
-simulator's assembly needs (``last_legs``). A robot with out-of-plane per-leg deviations (tilted
-e_i2, S_i off the five-bar plane, tilted platform revolutes, d_i off the platform plane) takes
-the numpy route instead (:func:`~.forward.forward_kinematics` with the full-equation polish).
+simulator's assembly needs (``last_legs``). For a robot with out-of-plane per-leg deviations
+(tilted e_i2, S_i off the five-bar plane, tilted platform revolutes, d_i off the platform plane)
+the kernel adds h_i e_i2 and the tilted plane to S_i and polishes the planar solution by a 6 x 6
+Newton on the full platform equations (:func:`_polish_full`); the Python-float route then takes
+the numpy route (:func:`~.forward.forward_kinematics`, the same answers).
 """
 
 from __future__ import annotations
@@ -71,11 +73,18 @@ class FastForward:
                                        np.ravel(self.d), self.phi, np.array(self.want_p, dtype=float),
                                        self.l2, self.l5, self.l6, self.l7, self.l4, self.k,
                                        np.array(self.parallelogram, dtype=float),
-                                       [self.tol, self.step_tol, float(self.max_iter)]])
+                                       [self.tol, self.step_tol, float(self.max_iter)],
+                                       # out-of-plane deviations (geometry module doc): cos and sin
+                                       # of the e_i2 tilts, the S_i offsets, the flag of the full
+                                       # platform equations, d_i (3D), the revolute frames R4_i
+                                       np.cos(geom.e2_tilt), np.sin(geom.e2_tilt), geom.S_offset,
+                                       [0.0 if geom.planar_platform else 1.0], np.ravel(geom.d),
+                                       np.ravel(geom.R4)])
         self.last_legs = np.zeros((3, 2))  # (elbow, knee) angles of the last compiled solve, rad
         # the out-of-plane deviations (tilted e_i2, S_i off the five-bar plane, tilted platform
-        # revolutes, d_i off the platform plane) are not in the float kernels: such a robot takes
-        # the numpy route (forward_kinematics with the full-equation polish), the same answers
+        # revolutes, d_i off the platform plane) are in the compiled kernel (the planar solution
+        # polished by a 6 x 6 Newton on the full equations) but not in the Python-float route:
+        # there such a robot takes the numpy route (forward_kinematics), the same answers
         self._geom = geom
         self.exact_route = not (geom.planar_legs and geom.planar_platform)
         self._fivebar = fivebar
@@ -127,7 +136,7 @@ class FastForward:
     # ------------------------------------------------------------------ platform
     def solve(self, th, p0, Q0):
         """(p (3,), Q (3, 3), beta (3,)) for nine motor angles, from the guess (p0, Q0)."""
-        if self.exact_route:
+        if self.exact_route and not self.compiled:
             return self._solve_exact(th, p0, Q0)
         if self.compiled:
             status, leg, it, p, Q, beta, legs = _solve_kernel(
@@ -269,6 +278,7 @@ def _solve_kernel(th, p0, Q0, C):
     l2s, l5s, l6s, l7s, l4s_, ks = C[48:51], C[51:54], C[54:57], C[57:60], C[60:63], C[63:66]
     parallelogram = C[66:69]
     tol, step_tol, max_iter = C[69], C[70], int(C[71])
+    cgs, sgs, hs, full = C[72:75], C[75:78], C[78:81], C[81] != 0.0
     S = np.zeros((3, 3))
     legs = np.zeros((3, 2))
     p = np.zeros(3)
@@ -308,8 +318,12 @@ def _solve_kernel(th, p0, Q0, C):
         legs[i, 1] = x - two_pi * np.round(x / two_pi)
         Sx, Sy = Ex - k * (Gx - Ex), Ey - k * (Gy - Ey)
         c1, s1_ = math.cos(t1), math.sin(t1)
+        cg, sg = cgs[i], sgs[i]
         for j in range(3):
-            S[i, j] = F[i, j] + Sx * e1[i, j] + Sy * (c1 * u0[i, j] + s1_ * e20[i, j])
+            e2p = c1 * e20[i, j] - s1_ * u0[i, j]
+            # a_i = cos g e_i1 - sin g e_i2', e_i2 = cos g e_i2' + sin g e_i1 (e_i1 and e_i2' at g = 0)
+            S[i, j] = F[i, j] + Sx * (cg * e1[i, j] - sg * e2p) + Sy * (c1 * u0[i, j] + s1_ * e20[i, j]) \
+                + hs[i] * (cg * e2p + sg * e1[i, j])
     x1, y1, z1 = S[0, 0], S[0, 1], S[0, 2]
     ux, uy, uz = S[1, 0] - x1, S[1, 1] - y1, S[1, 2] - z1
     vx, vy, vz = S[2, 0] - x1, S[2, 1] - y1, S[2, 2] - z1
@@ -385,7 +399,73 @@ def _solve_kernel(th, p0, Q0, C):
     ey = (e1y, e2y, e3y)
     for i in range(3):
         beta[i] = _wrap_k(math.atan2(-(-s * ex[i] + c * ey[i]), -(c * ex[i] + s * ey[i])) - phis[i])
+    if full:
+        status = _polish_full(S, p, Q, beta, C[82:91].reshape(3, 3), C[91:118].reshape(3, 3, 3), phis, l4s_, max_iter)
+        if status:
+            return status, -1, iterations, p, Q, beta, legs
     return 0, -1, iterations, p, Q, beta, legs
+
+
+@jit
+def _polish_full(S, p, Q, beta, d, R4, phis, l4s, max_iter):
+    """Newton on the full platform equations (:func:`.forward.platform_polish`) from the planar
+    solution (p, Q) of the nominal-plane approximation, in place; then beta about each tilted
+    axis. Returns 0, or NO_CONVERGENCE when the equations do not reach 1e-12 m."""
+    A = np.zeros((6, 6))
+    res = np.zeros(6)
+    err = 1.0
+    for it in range(max_iter + 1):
+        err = 0.0
+        for i in range(3):
+            Qd = np.zeros(3)
+            N = np.zeros(3)
+            for j in range(3):
+                Qd[j] = Q[j, 0] * d[i, 0] + Q[j, 1] * d[i, 1] + Q[j, 2] * d[i, 2]
+                N[j] = Q[j, 0] * R4[i, 0, 2] + Q[j, 1] * R4[i, 1, 2] + Q[j, 2] * R4[i, 2, 2]
+            sx, sy, sz = S[i, 0] - p[0] - Qd[0], S[i, 1] - p[1] - Qd[1], S[i, 2] - p[2] - Qd[2]
+            L = l4s[i]
+            res[i] = (sx * sx + sy * sy + sz * sz - L * L) / (2.0 * L)
+            res[3 + i] = sx * N[0] + sy * N[1] + sz * N[2]
+            err = max(err, abs(res[i]), abs(res[3 + i]))
+            # d s = -dp + Qd x delta (see platform_polish)
+            A[i, 0], A[i, 1], A[i, 2] = -sx / L, -sy / L, -sz / L
+            A[i, 3] = (sy * Qd[2] - sz * Qd[1]) / L
+            A[i, 4] = (sz * Qd[0] - sx * Qd[2]) / L
+            A[i, 5] = (sx * Qd[1] - sy * Qd[0]) / L
+            wx, wy, wz = Qd[0] + sx, Qd[1] + sy, Qd[2] + sz
+            A[3 + i, 0], A[3 + i, 1], A[3 + i, 2] = -N[0], -N[1], -N[2]
+            A[3 + i, 3] = N[1] * wz - N[2] * wy
+            A[3 + i, 4] = N[2] * wx - N[0] * wz
+            A[3 + i, 5] = N[0] * wy - N[1] * wx
+        if err <= 1e-13 or it == max_iter:
+            break
+        step = np.linalg.solve(A, -res)
+        for j in range(3):
+            p[j] += step[j]
+        ang = math.sqrt(step[3] ** 2 + step[4] ** 2 + step[5] ** 2)
+        if ang > 0.0:
+            kx, ky, kz = step[3] / ang, step[4] / ang, step[5] / ang
+            for col in range(3):
+                Q[0, col], Q[1, col], Q[2, col] = _rotate_k(kx, ky, kz, ang, Q[0, col], Q[1, col], Q[2, col])
+    if not err <= 1e-12:
+        return NO_CONVERGENCE
+    for i in range(3):  # beta: the direction d_i -> S_i in the frame R4_i
+        v = np.zeros(3)
+        for j in range(3):
+            v[j] = Q[0, j] * (S[i, 0] - p[0]) + Q[1, j] * (S[i, 1] - p[1]) + Q[2, j] * (S[i, 2] - p[2]) - d[i, j]
+        vx = R4[i, 0, 0] * v[0] + R4[i, 1, 0] * v[1] + R4[i, 2, 0] * v[2]
+        vy = R4[i, 0, 1] * v[0] + R4[i, 1, 1] * v[1] + R4[i, 2, 1] * v[2]
+        beta[i] = _wrap_k(math.atan2(vy, vx) - phis[i])
+    return 0
+
+
+@jit
+def _rotate_k(kx, ky, kz, ang, vx, vy, vz):
+    """Rodrigues rotation of v by ang about the unit k (``geometry.rotate``)."""
+    c, s = math.cos(ang), math.sin(ang)
+    kv = kx * vx + ky * vy + kz * vz
+    cx, cy, cz = ky * vz - kz * vy, kz * vx - kx * vz, kx * vy - ky * vx
+    return (vx * c + cx * s + kx * kv * (1.0 - c), vy * c + cy * s + ky * kv * (1.0 - c), vz * c + cz * s + kz * kv * (1.0 - c))
 
 
 @jit
