@@ -157,15 +157,19 @@ def leg_measures(geom: RobotGeometry, lv) -> dict[str, np.ndarray]:
 
 
 # --------------------------------------------------------------------------- platform
-def platform_measures(p: np.ndarray, Q: np.ndarray, d: np.ndarray, r: np.ndarray, length: float) -> dict[str, np.ndarray]:
+def platform_measures(p: np.ndarray, Q: np.ndarray, d: np.ndarray, r: np.ndarray, length: float,
+                      axes: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """set_one, set_two and det_J (each (...)) from the full J of eq. (31).
 
     p (..., 3) m, Q (..., 3, 3), d (3, 3) platform revolute centres in O' (m), r = S_i (..., 3, 3)
     m, ``length`` L (m) for the moments. The sets are read off the rows of J as the paper
     orders them (rows 1, 3, 5: lines along s_i4 = set two; rows 2, 4, 6: lines along n = set
     one), without using the block structure of eqs. (33)-(34), so that the split can be checked.
+    ``axes`` (3, 3): the platform revolute axes in O' of a robot with tilted ones
+    (``RobotGeometry.platform_axes``; None: z').
     """
-    J = scale_moments(platform_jacobian(np.asarray(p, float), np.asarray(Q, float), d, np.asarray(r, float)), length)
+    J = scale_moments(platform_jacobian(np.asarray(p, float), np.asarray(Q, float), d, np.asarray(r, float), axes),
+                      length)
     return {
         "set_one": gram_ratio(J[..., 1::2, :]),
         "set_two": gram_ratio(J[..., 0::2, :]),
@@ -286,7 +290,7 @@ def evaluate_solution(geom: RobotGeometry, p, Q, beta, sol, length: float | None
     _, r, _ = geom.platform_points(p, Q, np.asarray(beta, dtype=float))
     return SingularityMeasures(
         leg=leg_measures(geom, lv),
-        platform=platform_measures(p, Q, geom.d, r, L),
+        platform=platform_measures(p, Q, geom.d, r, L, None if geom.planar_platform else geom.platform_axes),
         status=np.asarray(sol.status),
     )
 
