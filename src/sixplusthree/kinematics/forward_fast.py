@@ -318,12 +318,15 @@ def _solve_kernel(th, p0, Q0, C):
         legs[i, 1] = x - two_pi * np.round(x / two_pi)
         Sx, Sy = Ex - k * (Gx - Ex), Ey - k * (Gy - Ey)
         c1, s1_ = math.cos(t1), math.sin(t1)
-        cg, sg = cgs[i], sgs[i]
-        for j in range(3):
-            e2p = c1 * e20[i, j] - s1_ * u0[i, j]
-            # a_i = cos g e_i1 - sin g e_i2', e_i2 = cos g e_i2' + sin g e_i1 (e_i1 and e_i2' at g = 0)
-            S[i, j] = F[i, j] + Sx * (cg * e1[i, j] - sg * e2p) + Sy * (c1 * u0[i, j] + s1_ * e20[i, j]) \
-                + hs[i] * (cg * e2p + sg * e1[i, j])
+        cg, sg, h = cgs[i], sgs[i], hs[i]
+        if sg == 0.0 and h == 0.0:
+            for j in range(3):
+                S[i, j] = F[i, j] + Sx * e1[i, j] + Sy * (c1 * u0[i, j] + s1_ * e20[i, j])
+        else:  # a_i = cos g e_i1 - sin g e_i2', e_i2 = cos g e_i2' + sin g e_i1, S_i + h_i e_i2
+            for j in range(3):
+                e2p = c1 * e20[i, j] - s1_ * u0[i, j]
+                S[i, j] = F[i, j] + Sx * (cg * e1[i, j] - sg * e2p) + Sy * (c1 * u0[i, j] + s1_ * e20[i, j]) \
+                    + h * (cg * e2p + sg * e1[i, j])
     x1, y1, z1 = S[0, 0], S[0, 1], S[0, 2]
     ux, uy, uz = S[1, 0] - x1, S[1, 1] - y1, S[1, 2] - z1
     vx, vy, vz = S[2, 0] - x1, S[2, 1] - y1, S[2, 2] - z1
