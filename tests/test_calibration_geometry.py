@@ -128,6 +128,15 @@ def test_per_leg_ik_fk_round_trip(per_leg_file):
             assert np.max(np.abs(platform_residual(g, ik.r[k], s.position, s.rotation))) <= 1e-12
     lf = leg_forward(g, ik.actuated)
     assert np.max(np.abs(lf.r - ik.r)) < 1e-12 and np.all(lf.labels() == "+/outer/p")
+    # every IK branch closes the leg at S_i (the closed form of theta_i1 has two roots: + and -)
+    from sixplusthree.kinematics.inverse import solve_all_branches
+
+    allb = solve_all_branches(g, p, Q, beta)
+    assert np.all(allb.status == 0)
+    for k in range(allb.status.shape[1]):
+        pts = g.leg_points(*(getattr(allb, j)[:, k] for j in ("theta1", "theta2", "q_elbow", "theta3", "q_knee")))
+        assert np.max(np.abs(pts["S"] - allb.r)) < 1e-12
+        assert np.max(np.abs(np.linalg.norm(pts["G5"] - pts["G"], axis=-1))) < 1e-12
     # the per-leg values matter: the nominal model misses these poses by about a millimetre
     g0 = RobotGeometry.from_parameters(load_parameters("prototype"))
     fk0 = forward_kinematics(g0, ik.actuated, p, Q)
