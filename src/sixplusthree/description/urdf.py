@@ -68,12 +68,15 @@ _XACRO_CACHE: dict[tuple, str] = {}
 
 
 def _xacro_key(params: RobotParameters, main: Path) -> tuple:
-    """The inputs of one expansion: the parameter file's bytes, its name, and every xacro source."""
+    """The inputs of one expansion: the parameter file's bytes, its name, the set's per-leg
+    corrections (an in-memory set, e.g. ``calibration.sets.with_per_leg``, keeps its file) and
+    every xacro source."""
     sources = tuple(
         (p.name, hashlib.sha256(p.read_bytes()).hexdigest()) for p in sorted(main.parent.glob("*.xacro"))
     )
     param_bytes = Path(params.source_path).read_bytes()
-    return params.name, os.path.abspath(params.source_path), hashlib.sha256(param_bytes).hexdigest(), sources
+    return (params.name, os.path.abspath(params.source_path), hashlib.sha256(param_bytes).hexdigest(),
+            repr(params.per_leg), sources)
 
 
 def _expand_xacro(params: RobotParameters) -> str:

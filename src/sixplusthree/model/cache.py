@@ -23,8 +23,9 @@ from .. import diskcache
 KIND = "description"
 FIELDS = {"urdf_text": str, "closure_data": dict}  # the entry's fields and their types
 
-# the modules whose code shapes the cached description (their source is part of the key)
-_BUILDERS = ("description/urdf.py", "model/loading.py", "model/cache.py")
+# the modules whose code shapes the cached description (their source is part of the key):
+# geometry.py derives the per-leg frames the xacro model reads (description.urdf.per_leg_frames)
+_BUILDERS = ("description/urdf.py", "model/loading.py", "model/cache.py", "geometry.py")
 
 
 def model_key(params, xacro_main: Path) -> str:
