@@ -307,3 +307,16 @@ def test_simulated_encoders_read_the_encoder_zeros(built_robot):
     assert np.abs(move_a["theta"] - move_b["theta"]).max() < 1e-9
     assert np.ptp(move_a["position"][:, 0]) > 0.015  # it moved
     assert np.abs(hold_a["theta"][-1] - hold_a["theta"][0]).max() < 1e-3  # and held (a zero taken as an angle: degrees)
+
+
+def test_two_in_memory_per_leg_sets_of_one_file_build_their_own_models(built_robot):
+    """Sets made in memory from one parameter file (calibration.sets.with_per_leg) each get their
+    own Pinocchio model in one process: each closes its loops at its own IK to 1e-12 m."""
+    from sixplusthree.model.assembly import residual_norm
+    from sixplusthree.model.configuration import configuration_from_pose
+    from sixplusthree.model.loading import load_robot
+
+    other = load_robot(sets.with_per_leg(built_robot.params, MO.random_truth(np.random.default_rng(4))))
+    for r in (built_robot, other):
+        q = configuration_from_pose(r, np.array([0.02, -0.01, 0.34]), np.eye(3), np.full(3, np.pi / 2))
+        assert residual_norm(r, q) < 1e-12
