@@ -172,7 +172,7 @@ def test_jig_recovers_the_encoder_zeros_to_the_quantisation_step(cli, tmp_path):
 def test_noisy_planned_poses_calibrate_to_tens_of_micrometres(cli, tmp_path):
     """0.02 mm / 0.005 deg noise and 16384-count encoders, 40 planned poses: the held-out error of
     the calibrated model (noise-free held-out poses of the same truth, another pose seed) is at
-    most 0.05 mm and 0.012 deg RMS; planned poses have the larger O1 and the smaller error."""
+    most 0.05 mm and 0.01 deg RMS; planned poses have the larger O1 and the smaller error."""
     out = {}
     code, _, err = cli("calibrate", "plan", "--poses", "40", "--out", str(tmp_path / "plan"))
     assert code == 0, err
@@ -191,10 +191,9 @@ def test_noisy_planned_poses_calibrate_to_tens_of_micrometres(cli, tmp_path):
     before = json.loads((tmp_path / "id_planned" / "summary.json").read_text())["position_error_rms_before_m"]
     assert before > 1e-3  # millimetres before
     assert out["planned"]["position_error_rms_m"] <= 0.05e-3
-    # 0.01 deg before the out-of-plane deviations (tilted e_i2 and platform revolute axes, S_i off
-    # the five-bar plane) were drawn and identified; with them 0.0078 .. 0.0107 deg over perturb
-    # seeds 0 .. 3 (0.0061 .. 0.0083 without): the revolute tilts about rho_i are weakly observable
-    assert out["planned"]["orientation_error_rms_rad"] <= np.deg2rad(0.012)
+    # over perturbation seeds 0 .. 3: 0.014 .. 0.019 mm and 0.0061 .. 0.0071 deg (the planner's candidate
+    # beta over nearly its full range: the platform revolute tilts about rho_i need beta away from 90 deg)
+    assert out["planned"]["orientation_error_rms_rad"] <= np.deg2rad(0.01)
     assert out["planned"]["position_error_rms_m"] < out["random"]["position_error_rms_m"]
 
 

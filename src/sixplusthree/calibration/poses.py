@@ -24,7 +24,15 @@ if TYPE_CHECKING:
 
 BOX_M = np.array([0.08, 0.08, 0.06])  # half-widths of the sampled position box about the reference (m)
 TILT_RAD = 0.35  # roll, pitch and yaw sampled in +-TILT_RAD
-BETA_MARGIN_RAD = np.deg2rad(5.0)  # beta sampled this far inside its limits
+BETA_MARGIN_RAD = np.deg2rad(5.0)  # beta of random poses sampled this far inside its limits
+#: beta of the planner's candidates sampled this far inside its limits: nearly the full range (the
+#: random comparison poses are drawn as ``calibrate simulate --poses N`` draws them, 5 deg inside). The planner picks the extremes (with the 5 deg margin, 38 of
+#: the 120 beta of 40 planned poses lay in the outer 5 deg of [65, 115] deg), and the platform
+#: revolute tilts about rho_i are observable only through beta away from 90 deg; over [60.5,
+#: 119.5] deg instead of [65, 115] deg the held-out orientation error of 40 planned poses fell
+#: from 0.0078-0.0107 to 0.0060-0.0070 deg RMS (perturbation seeds 0-3, the calibration test's
+#: setting).
+PLAN_BETA_MARGIN_RAD = np.deg2rad(0.5)
 
 
 @dataclass(frozen=True)
@@ -52,8 +60,10 @@ class Poses:
         return (",".join(cols) + "\n" + "".join(",".join(f"{v:.17g}" for v in r) + "\n" for r in rows)).encode()
 
 
-def random_feasible(robot: Robot, n: int, rng: np.random.Generator, max_tries: int = 50) -> Poses:
-    """``n`` random poses that the feasibility engine accepts (limits and collisions)."""
+def random_feasible(robot: Robot, n: int, rng: np.random.Generator, max_tries: int = 50,
+                    beta_margin: float = BETA_MARGIN_RAD) -> Poses:
+    """``n`` random poses that the feasibility engine accepts (limits and collisions), beta drawn
+    ``beta_margin`` (rad) inside its limits."""
     import pinocchio as pin
 
     from ..model.feasibility import FeasibilityChecker
@@ -66,7 +76,7 @@ def random_feasible(robot: Robot, n: int, rng: np.random.Generator, max_tries: i
         m = max(2 * (n - count), 16)
         p = REFERENCE_POSITION + rng.uniform(-1, 1, (m, 3)) * BOX_M
         Q = np.array([pin.rpy.rpyToMatrix(*rng.uniform(-TILT_RAD, TILT_RAD, 3)) for _ in range(m)])
-        beta = rng.uniform(lo + BETA_MARGIN_RAD, hi - BETA_MARGIN_RAD, (m, 3))
+        beta = rng.uniform(lo + beta_margin, hi - beta_margin, (m, 3))
         ok = checker.check_poses(p, Q, beta).ok
         k = np.flatnonzero(ok)[: n - count]
         got.append(Poses(p[k], Q[k], beta[k]))
@@ -209,15 +219,17 @@ def _index(blocks: list[np.ndarray], keep: np.ndarray) -> tuple[float, float]:
 
 
 def plan(robot: Robot, n: int, rng: np.random.Generator, candidates: int | None = None, orientation: bool = True) -> Plan:
-    """``n`` poses chosen among ``candidates`` random feasible ones (default 10 n) to maximise
+    """``n`` poses chosen among ``candidates`` random feasible ones (default 10 n, beta over nearly
+    its full range: :data:`PLAN_BETA_MARGIN_RAD`) to maximise
     O1 over the identifiable entries (greedy D-optimal selection, which maximises the product of
-    the singular values), beside ``n`` other random feasible poses."""
+    the singular values), beside ``n`` other random feasible poses (drawn as ``calibrate simulate``
+    draws them)."""
     from .model import identifiability
 
     m = candidates or 10 * n
     if m < n:
         raise InputError(f"--candidates {m}: need at least --poses {n}")
-    cand = random_feasible(robot, m, rng)
+    cand = random_feasible(robot, m, rng, beta_margin=PLAN_BETA_MARGIN_RAD)
     rand = random_feasible(robot, n, rng)
     blocks, names = _blocks(robot, cand, orientation)
     ident = identifiability(names, np.concatenate(blocks))
