@@ -112,6 +112,20 @@ class IdentifyResult:
 JACOBIAN_STEP = 1e-3
 
 
+#: the starting poses of the identification are the forward kinematics' working solutions with beta
+#: preferred within its limits widened by this much: a model off by the build errors (the nominal
+#: one, with encoder zeros off by +-2 deg, or a first estimate) can put the beta of a pose planned
+#: near a limit just outside it, and the preference would then pick another, far branch (40 and 80
+#: planned poses, positions only, beta planned 0.5 deg inside its limits: a local minimum at 5
+#: times the noise's residual and 0.27 mm held-out, 0.023 mm with the slack)
+FK_BETA_SLACK_RAD = np.deg2rad(10.0)
+
+
+def _start_limits(params: RobotParameters) -> tuple[float, float]:
+    lo, hi = params.redundancy.beta_limits
+    return lo - FK_BETA_SLACK_RAD, hi + FK_BETA_SLACK_RAD
+
+
 def _solve(model: IdentificationModel, x0: np.ndarray, max_iterations: int) -> np.ndarray:
     from scipy.optimize import least_squares
 
@@ -139,7 +153,7 @@ def analyse(params: RobotParameters, options: IdentifyOptions) -> Analysis:
     nominal = RobotGeometry.from_parameters(params)
     lims = params.redundancy.beta_limits
     before = evaluate(nominal, meas, beta_limits=lims)
-    p0, Q0, beta0 = forward_poses(nominal, meas.readings, lims)
+    p0, Q0, beta0 = forward_poses(nominal, meas.readings, _start_limits(params))
     setup0 = register(p0, Q0, meas)
     names = sets.names()
     free = np.array([n not in FRAME_FIXED for n in names])
@@ -172,7 +186,7 @@ def compute(robot: Robot, options: IdentifyOptions, progress: bool = False) -> I
     # minimum the restart leaves (positions only, 40 planned poses: 3.5e-4 -> 6.4e-5 rad)
     dev, setup, _, _ = model2.split(x2)
     try:
-        _, Qf, bf = forward_poses(model2.geometry(dev), meas.readings, params.redundancy.beta_limits)
+        _, Qf, bf = forward_poses(model2.geometry(dev), meas.readings, _start_limits(params))
         x3 = _solve(model2, model2.pack(dev, setup, bf, None if meas.has_orientation else _rotvec(Qf)),
                     options.max_iterations)
         if np.sum(model2.residuals(x3) ** 2) < np.sum(model2.residuals(x2) ** 2):
