@@ -191,7 +191,7 @@ def test_noisy_planned_poses_calibrate_to_tens_of_micrometres(cli, tmp_path):
     before = json.loads((tmp_path / "id_planned" / "summary.json").read_text())["position_error_rms_before_m"]
     assert before > 1e-3  # millimetres before
     assert out["planned"]["position_error_rms_m"] <= 0.05e-3
-    # over perturbation seeds 0 .. 3: 0.014 .. 0.019 mm and 0.0061 .. 0.0071 deg (the planner's candidate
+    # over perturbation seeds 0 .. 3: 0.014 .. 0.020 mm and 0.0061 .. 0.0071 deg (the planner's candidate
     # beta over nearly its full range: the platform revolute tilts about rho_i need beta away from 90 deg)
     assert out["planned"]["orientation_error_rms_rad"] <= np.deg2rad(0.01)
     assert out["planned"]["position_error_rms_m"] < out["random"]["position_error_rms_m"]
