@@ -19,6 +19,16 @@ def pyplot():
     return plt
 
 
+def figure(**kwargs):
+    """A ``matplotlib.figure.Figure`` (keyword arguments as its constructor's: ``figsize`` in,
+    ``dpi``) outside pyplot: no backend machinery is imported (pyplot's import costs a good part
+    of a second on a busy machine) and nothing keeps the figure alive; ``savefig`` draws it with
+    Agg, byte for byte as a pyplot figure on the Agg backend is drawn."""
+    from matplotlib.figure import Figure
+
+    return Figure(**kwargs)
+
+
 #: One colour per limit that can stop a workspace ray (the limits of Sec. VII-A in the order of
 #: :data:`sixplusthree.model.feasibility.LIMITS`, then the counterpart's type II stop and the end of
 #: the ray's range), so that a limit has the same colour in every figure of every study.

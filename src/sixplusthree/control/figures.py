@@ -7,10 +7,8 @@ import math
 
 import numpy as np
 
-from ..figures import envelope, pyplot
+from ..figures import envelope, figure
 from .switch import USER_GUIDANCE
-
-plt = pyplot()
 
 
 def _shade_guidance(ax, res) -> None:
@@ -23,7 +21,8 @@ def _shade_guidance(ax, res) -> None:
 
 
 def _fig(title: str):
-    fig, ax = plt.subplots(figsize=(7.0, 3.6), dpi=110)
+    fig = figure(figsize=(7.0, 3.6), dpi=110)
+    ax = fig.subplots()
     ax.set_title(title, fontsize=10)
     ax.grid(True, lw=0.3)
     return fig, ax
@@ -38,7 +37,8 @@ def scenario_figures(res) -> dict:
     target = "reference" if res.reference is not None else "hand target"
     if res.target is not None:
         # the target lies within a millimetre of the robot: drawn in black on top, and the difference below
-        fig, (ax, ax_d) = plt.subplots(2, 1, figsize=(7.0, 5.0), dpi=110, sharex=True, height_ratios=[2, 1])
+        fig = figure(figsize=(7.0, 5.0), dpi=110)
+        ax, ax_d = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
         ax.set_title(f"{res.name} ({who}): end-effector displacement (Fig. 15)", fontsize=10)
         ax.grid(True, lw=0.3)
         ax_d.grid(True, lw=0.3)
@@ -99,7 +99,8 @@ def scenario_figures(res) -> dict:
 
     # nine torques: one panel per leg, the command faint and its 50 ms moving mean on top (the encoder quantisation
     # makes the command noisy)
-    fig, axes = plt.subplots(3, 1, figsize=(7.0, 6.0), dpi=110, sharex=True)
+    fig = figure(figsize=(7.0, 6.0), dpi=110)
+    axes = fig.subplots(3, 1, sharex=True)
     n = max(1, int(round(0.05 / (t[1] - t[0])))) if len(t) > 1 else 1
     kernel = np.ones(n) / n
     for leg, ax in enumerate(axes):

@@ -122,23 +122,30 @@ class SimulatedHand:
         self.o = options
         self.release_s = float(release_s)
         self.w = np.zeros(6)
+        self.last_target = None  # (3,) m: the target position of the last wrench call
+        # the grasp's orientation is the identity in every scenario: Q_t Q^T is then Q^T itself
+        self._identity = bool(np.array_equal(self.Q_target, np.eye(3)))
 
     def holding(self, t: float) -> bool:
         """True while the hand holds the platform (before ``release_s``)."""
         return t < self.release_s
 
     def wrench(self, t: float, p: np.ndarray, Q: np.ndarray, twist: np.ndarray) -> np.ndarray:
-        """[f; m] (6,) on the platform at time t (zero once released)."""
+        """[f; m] (6,) on the platform at time t (zero once released); :attr:`last_target` is
+        then the target position (3,) m at t."""
         w = self.w
         if not self.holding(t):
             w[:] = 0.0
+            self.last_target = self.target.at(t)[0]
             return w
         x, v = self.target.at(t)
+        self.last_target = x
         o = self.o
         w[:3] = o.stiffness * (x - p) + o.damping * (v - twist[:3])
         turning = getattr(self.target, "orientation_at", None)
         if turning is None:
-            w[3:] = o.rot_stiffness * pin.log3(self.Q_target @ Q.T) - o.rot_damping * twist[3:]
+            R = Q.T if self._identity else self.Q_target @ Q.T
+            w[3:] = o.rot_stiffness * pin.log3(R) - o.rot_damping * twist[3:]
         else:
             Qt, wt = turning(t)
             w[3:] = o.rot_stiffness * pin.log3(Qt @ Q.T) + o.rot_damping * (wt - twist[3:])

@@ -38,6 +38,8 @@ def run_loop(plant, ctrl, n: int, hand=None, reference=None, progress: bool = Fa
     # the logged arrays bound once (a dict lookup per row and step is a measurable share of a step)
     o_theta, o_theta_d, o_tau, o_pos, o_rot = out["theta"], out["theta_d"], out["tau"], out["position"], out["rotation"]
     o_twist, o_beta, o_wrench, o_target = out["twist"], out["beta"], out["wrench"], out["target"]
+    # a hand that keeps the target of its wrench call (control.user.SimulatedHand) spares a second evaluation
+    hand_target = None if hand is None or hasattr(hand, "last_target") else hand.target
     for k in steps:
         t = k * dt
         counts = plant.encoders()
@@ -49,7 +51,7 @@ def run_loop(plant, ctrl, n: int, hand=None, reference=None, progress: bool = Fa
         w = None
         if hand is not None:
             w = hand.wrench(t, p, Q, tw)
-            o_target[k] = hand.target.at(t)[0]
+            o_target[k] = hand.last_target if hand_target is None else hand_target.at(t)[0]
         elif reference is not None:
             o_target[k] = reference.position[min(k, len(reference) - 1)]
         o_theta[k] = plant.theta()
