@@ -118,6 +118,9 @@ def scenario_figures(res) -> dict:
     figs["torques.png"] = fig
     for f in figs.values():
         f.tight_layout()
+        # tight_layout leaves a placeholder layout engine, and savefig draws a figure with one twice (a
+        # draw without rendering for the layout, then the rendering): without it, once (the same pixels)
+        f.set_layout_engine(None)
     return figs
 
 
