@@ -183,6 +183,60 @@ def test_hand_wrench_is_a_spring_damper_towards_the_target():
     assert not np.any(hand.wrench(2.5, np.zeros(3), np.eye(3), np.zeros(6)))
 
 
+def test_hand_identity_grasp_and_kept_target_equal_the_general_route():
+    """The identity grasp's shortcut (Q_t Q^T taken as Q^T) gives the wrench of the general formula
+    K_r log3(Q_t Q^T) - D_r omega bit for bit, and ``last_target`` is the target's position at t,
+    held or released."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(3)
+    tgt = OscillationTarget(np.array([0.0, 0.0, 0.3]), [Oscillation(0, 0.15, 1.5, 0.0, 3.0), Oscillation(2, 0.1, 2.3, 1.0, 3.0)])
+    hand = SimulatedHand(tgt, np.eye(3), release_s=2.0)
+    assert hand._identity and not SimulatedHand(tgt, rpy_matrix(0.0, 0.0, 1e-3))._identity
+    o = hand.o
+    for t in (0.0, 0.7, 1.5, 2.5):
+        Q = rpy_matrix(*rng.normal(scale=0.2, size=3))
+        p, tw = rng.normal(scale=0.01, size=3) + [0, 0, 0.3], rng.normal(size=6)
+        w = hand.wrench(t, p, Q, tw).copy()
+        x, v = tgt.at(t)
+        assert np.array_equal(hand.last_target, x)
+        if t < 2.0:
+            assert np.array_equal(w[:3], o.stiffness * (x - p) + o.damping * (v - tw[:3]))
+            assert np.array_equal(w[3:], o.rot_stiffness * pin.log3(np.eye(3) @ Q.T) - o.rot_damping * tw[3:])
+        else:
+            assert not w.any()
+
+
+def test_settled_legends_draw_the_pixels_of_best():
+    """control.figures._settle_legends fixes each "best" legend at the location matplotlib's search
+    chooses: the PNG bytes equal those of the figure drawn with "best"."""
+    from sixplusthree.control.figures import _settle_legends
+    from sixplusthree.figures import figure
+    from sixplusthree.io import png_bytes
+
+    t = np.linspace(0.0, 1.0, 4000)
+
+    def draw(settle, shift):
+        fig = figure(figsize=(4.0, 3.0), dpi=80)
+        axes = fig.subplots(2, 1)
+        for k, ax in enumerate(axes):
+            for j in range(3):
+                ax.plot(t, np.sin(6 * t + j + shift + k) * (1 + j) + 3 * (t - shift) ** 2, lw=1.0, label=f"line {j}")
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.set_layout_engine(None)
+        if settle:
+            _settle_legends(fig)
+        locs = [ax.get_legend()._loc for ax in axes]
+        return png_bytes(fig), locs
+
+    for shift in (0.0, 0.5, 1.0):
+        ref, locs0 = draw(False, shift)
+        got, locs = draw(True, shift)
+        assert locs0 == [0, 0] and 0 not in locs
+        assert got == ref
+
+
 def test_friction_validation():
     f = Friction(viscous=0.01, coulomb=0.02)
     np.testing.assert_allclose(f.torque(np.full(9, 1.0)), 0.01 + 0.02 * np.tanh(1e3))

@@ -121,7 +121,37 @@ def scenario_figures(res) -> dict:
         # tight_layout leaves a placeholder layout engine, and savefig draws a figure with one twice (a
         # draw without rendering for the layout, then the rendering): without it, once (the same pixels)
         f.set_layout_engine(None)
+        _settle_legends(f)
     return figs
+
+
+def _settle_legends(fig) -> None:
+    """Give every legend of ``fig`` placed at "best" the fixed location that matplotlib's search
+    chooses now that the layout is final: the same pixels, but the search (which tests every
+    line's thousands of vertices against nine candidate boxes) runs once instead of at every
+    extent query of the drawing (four per legend). Uses matplotlib's own search and anchoring
+    (private methods of ``Legend``); where they are missing the legend stays at "best"."""
+    from matplotlib.legend import Legend
+    from matplotlib.transforms import Bbox
+
+    legends = [ax.get_legend() for ax in fig.axes]
+    legends = [leg for leg in legends if leg is not None and getattr(leg, "_loc", None) == 0]
+    if not legends:
+        return
+    try:
+        renderer = fig._get_renderer()
+        names = {code: name for name, code in Legend.codes.items()}
+        for leg in legends:
+            box = leg._legend_box.get_bbox(renderer)
+            w, h = box.width, box.height
+            chosen = leg._find_best_position(w, h, renderer)
+            anchor = leg.get_bbox_to_anchor()
+            for code in range(1, len(Legend.codes)):
+                if tuple(leg._get_anchored_bbox(code, Bbox.from_bounds(0, 0, w, h), anchor, renderer)) == tuple(chosen):
+                    leg.set_loc(names[code])
+                    break
+    except (AttributeError, TypeError, ValueError, KeyError):
+        return
 
 
 def _fmt(v, scale=1.0, unit="", nd=3) -> str:
