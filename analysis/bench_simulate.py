@@ -1,6 +1,7 @@
 """End-to-end benchmark of ``sixplusthree simulate SCENARIO --no-animation`` (not a test).
 
 Run: .venv/bin/python analysis/bench_simulate.py [--scenario interaction] [--repeat 3] [--baseline REV] [--json PATH]
+     .venv/bin/python analysis/bench_simulate.py --phases [--scenario interaction]
 
 Each round runs the command in a fresh interpreter with this tree's library and, with
 ``--baseline REV``, with the library of git revision REV (unpacked as
@@ -10,6 +11,12 @@ wait for a core on a busy machine), their ratios, the simulated time (the real-t
 simulated / wall) and the load average. It also says whether the two runs wrote the same
 ``timeseries.csv`` bytes apart from the ``controller_cycle_us`` column (the measured cycle times,
 which differ between any two runs).
+
+``--phases`` instead times the phases of one run of this tree's command in a fresh interpreter
+after a warm-up run (wall and CPU of each, from inside the process): the imports, the set-up of
+the scenario (plant, controller, the first compiled calls that load numba's cache), the closed
+loop, the summary, the figures (built, then encoded), ``timeseries.csv`` and the rest of the
+command (output set, report, summary.json).
 """
 
 from __future__ import annotations
@@ -36,6 +43,62 @@ def _run(out: str, scenario: str, env: dict) -> tuple[float, float]:
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
+_PHASES_CHILD = r"""
+import sys, time
+clock = {"wall": time.perf_counter, "cpu": time.process_time}
+t0 = {k: c() for k, c in clock.items()}
+import sixplusthree.cli
+from sixplusthree.control import figures, scenarios, study
+from sixplusthree.io import OutputSet
+t_imp = {k: c() - t0[k] for k, c in clock.items()}
+spent = {}
+
+def timed(mod, name, key):
+    f = getattr(mod, name)
+
+    def g(*a, **kw):
+        t = {k: c() for k, c in clock.items()}
+        r = f(*a, **kw)
+        for k, c in clock.items():
+            spent.setdefault(key, {"wall": 0.0, "cpu": 0.0})[k] += c() - t[k]
+        return r
+
+    setattr(mod, name, g)
+
+timed(scenarios, "run_loop", "closed loop")
+timed(scenarios, "summarise", "summary")
+timed(study, "run_scenario", "scenario")
+timed(figures, "scenario_figures", "figures built")
+timed(study, "png_bytes", "figures encoded")
+timed(study, "csv_table", "timeseries.csv")
+t1 = {k: c() for k, c in clock.items()}
+sixplusthree.cli.main(["simulate", sys.argv[1], "--no-animation", "--out", sys.argv[2]])
+total = {k: c() - t0[k] for k, c in clock.items()}
+run = {k: c() - t1[k] for k, c in clock.items()}
+rows = {"imports": t_imp}
+sc = spent.pop("scenario")
+rows["scenario set-up"] = {k: sc[k] - spent["closed loop"][k] - spent["summary"][k] for k in clock}
+rows.update(spent)
+rows["rest of the command"] = {k: run[k] - sum(r[k] for n, r in rows.items() if n != "imports") for k in clock}
+rows["total"] = total
+import json
+print(json.dumps(rows))
+"""
+
+
+def _phases(scenario: str) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        _run(os.path.join(tmp, "warm"), scenario, dict(os.environ))
+        load0 = os.getloadavg()
+        out = subprocess.run([sys.executable, "-c", _PHASES_CHILD, scenario, os.path.join(tmp, "run")], check=True,
+                             capture_output=True, text=True).stdout
+    rows = json.loads(out.strip().splitlines()[-1])
+    print(f"phases of one run of `simulate {scenario} --no-animation` (load average {load0[0]:.2f} -> {os.getloadavg()[0]:.2f})")
+    for name, r in rows.items():
+        print(f"  {name:22s} wall {r['wall']:6.2f} s  CPU {r['cpu']:6.2f} s")
+    print(json.dumps({"phases": rows, "loadavg_start": load0, "loadavg_end": os.getloadavg()}))
+
+
 def _csv_without_timing(path: str) -> list[str]:
     with open(path) as f:
         rows = [line.rstrip("\n").split(",") for line in f]
@@ -49,7 +112,11 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--baseline", default=None, help="git revision to time against (same rounds)")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--phases", action="store_true", help="time the phases of one run of this tree instead")
     args = ap.parse_args()
+    if args.phases:
+        _phases(args.scenario)
+        return
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     from bench_workspace import baseline_source
 

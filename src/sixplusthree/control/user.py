@@ -85,6 +85,8 @@ class OscillationTarget:
         x = self.centre.copy()
         v = np.zeros(3)
         for o in self.oscillations:
+            if not 0.0 < t - o.start < o.duration:
+                continue  # outside its window, where the envelope is zero
             e, de = _envelope(t - o.start, o.duration, o.ramp)
             if e == 0.0 and de == 0.0:
                 continue
@@ -141,12 +143,20 @@ class SimulatedHand:
         x, v = self.target.at(t)
         self.last_target = x
         o = self.o
-        w[:3] = o.stiffness * (x - p) + o.damping * (v - twist[:3])
         turning = getattr(self.target, "orientation_at", None)
         if turning is None:
-            R = Q.T if self._identity else self.Q_target @ Q.T
-            w[3:] = o.rot_stiffness * pin.log3(R) - o.rot_damping * twist[3:]
+            # on Python floats (the same operations, in the same order, as on the arrays: the same
+            # bits, at a third of the cost of numpy's calls on 3-vectors, a share of every step)
+            K, D, Kr, Dr = o.stiffness, o.damping, o.rot_stiffness, o.rot_damping
+            x0, x1, x2 = x.tolist()
+            v0, v1, v2 = v.tolist()
+            p0, p1, p2 = p.tolist()
+            t0, t1, t2, t3, t4, t5 = twist.tolist()
+            r0, r1, r2 = pin.log3(Q.T if self._identity else self.Q_target @ Q.T).tolist()
+            w[:] = (K * (x0 - p0) + D * (v0 - t0), K * (x1 - p1) + D * (v1 - t1), K * (x2 - p2) + D * (v2 - t2),
+                    Kr * r0 - Dr * t3, Kr * r1 - Dr * t4, Kr * r2 - Dr * t5)
         else:
+            w[:3] = o.stiffness * (x - p) + o.damping * (v - twist[:3])
             Qt, wt = turning(t)
             w[3:] = o.rot_stiffness * pin.log3(Qt @ Q.T) + o.rot_damping * (wt - twist[3:])
         return w
