@@ -1,7 +1,8 @@
 """Matplotlib for the toolkit's figures: the headless Agg backend, selected in one place.
 
 Every study that draws with ``pyplot`` takes it from :func:`pyplot` (no display is needed, and
-the backend is chosen once per process); figures are encoded to PNG bytes by
+the backend is chosen once per process), or makes its figures with :func:`figure`, which needs
+no pyplot at all; figures are encoded to PNG bytes by
 :func:`sixplusthree.io.png_bytes` and written through the study's output set.
 """
 
