@@ -129,7 +129,7 @@ def _settle_legends(fig) -> None:
     """Give every legend of ``fig`` placed at "best" the fixed location that matplotlib's search
     chooses now that the layout is final: the same pixels, but the search (which tests every
     line's thousands of vertices against nine candidate boxes) runs once instead of at every
-    extent query of the drawing (four per legend). Uses matplotlib's own search and anchoring
+    extent query of the drawing (two per legend and draw). Uses matplotlib's own search and anchoring
     (private methods of ``Legend``); where they are missing the legend stays at "best"."""
     from matplotlib.legend import Legend
     from matplotlib.transforms import Bbox
