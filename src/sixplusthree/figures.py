@@ -1,7 +1,8 @@
 """Matplotlib for the toolkit's figures: the headless Agg backend, selected in one place.
 
 Every study that draws with ``pyplot`` takes it from :func:`pyplot` (no display is needed, and
-the backend is chosen once per process); figures are encoded to PNG bytes by
+the backend is chosen once per process), or makes its figures with :func:`figure`, which needs
+no pyplot at all; figures are encoded to PNG bytes by
 :func:`sixplusthree.io.png_bytes` and written through the study's output set.
 """
 
@@ -17,6 +18,16 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def figure(**kwargs):
+    """A ``matplotlib.figure.Figure`` (keyword arguments as its constructor's: ``figsize`` in,
+    ``dpi``) outside pyplot: no backend machinery is imported (pyplot's import costs a good part
+    of a second on a busy machine) and nothing keeps the figure alive; ``savefig`` draws it with
+    Agg, byte for byte as a pyplot figure on the Agg backend is drawn."""
+    from matplotlib.figure import Figure
+
+    return Figure(**kwargs)
 
 
 #: One colour per limit that can stop a workspace ray (the limits of Sec. VII-A in the order of
