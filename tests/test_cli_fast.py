@@ -156,3 +156,62 @@ def test_a_command_builds_only_its_own_parser():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert json.loads(out.stdout) == ["sixplusthree.commands.common", "sixplusthree.commands.ik"]
+
+
+def test_top_level_help_imports_no_command_module_and_no_numpy():
+    """``sixplusthree --help`` (and a missing subcommand) is answered by the summary parser,
+    whose text is the full parser's: no command module, no numpy."""
+    from sixplusthree.cli import build_parser, summary_parser
+
+    assert summary_parser().format_help() == build_parser().format_help()
+    code = (
+        "import sys, json, contextlib, io\n"
+        "import sixplusthree.cli as cli\n"
+        "for argv in (['--help'], []):\n"
+        "    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+        "        try:\n"
+        "            cli.main(argv)\n"
+        "        except SystemExit:\n"
+        "            pass\n"
+        "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] == 'numpy' or m.startswith('sixplusthree.commands'))))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout) == []
+
+
+def test_one_configuration_commands_import_no_numba():
+    """``ik`` and ``fk`` (and what ``view`` computes for its configuration: the frame's
+    violations and the limits block) check their one configuration on the numpy route: numba
+    and the compiled kernels are never imported (loading them costs about a second)."""
+    code = (
+        "import sys, json, contextlib, io\n"
+        "import sixplusthree.cli as cli\n"
+        "def compiled():\n"
+        "    return sorted(m for m in sys.modules if m.split('.')[0] in ('numba', 'llvmlite') or m == 'sixplusthree.model.capsules')\n"
+        "seen = {}\n"
+        "out = io.StringIO()\n"
+        "with contextlib.redirect_stdout(out):\n"
+        "    assert cli.main(['ik', '--position-mm', '0', '0', '350', '--rpy-deg', '0', '0', '0', '--json']) == 0\n"
+        "seen['ik'] = compiled()\n"
+        "theta = [repr(x) for x in json.loads(out.getvalue())['actuated_rad']]\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert cli.main(['fk', '--actuated-rad', *theta]) == 0\n"
+        "seen['fk'] = compiled()\n"
+        "from sixplusthree.commands.view import describe\n"
+        "from sixplusthree.model.configuration import reference_configuration\n"
+        "from sixplusthree.model.loading import load_robot\n"
+        "from sixplusthree.view.scene import SceneOptions, frame_state\n"
+        "robot = load_robot('prototype')\n"
+        "q = reference_configuration(robot)\n"
+        "q[robot.joint_q_index('leg1_theta1')] += 0.1  # a collision and a joint limit to report\n"
+        "q[robot.redundant_q[0]] = robot.params.redundancy.beta_limits[1] + 0.2\n"
+        "state = frame_state(robot, q, SceneOptions())\n"
+        "lines = describe(robot, state, 'test')\n"
+        "assert {v.kind for v in state.violations} == {'collision', 'beta_range'}, state.violations\n"
+        "assert 'limits            within_limits NO: beta_range, collision' in lines, lines\n"
+        "seen['view'] = compiled()\n"
+        "print(json.dumps(seen))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout.splitlines()[-1]) == {"ik": [], "fk": [], "view": []}

@@ -156,11 +156,13 @@ def test_one_configuration_route_equals_the_batch(robot_proto, model_name):
             np.testing.assert_allclose(getattr(fast, f), getattr(ref, f), rtol=0, atol=1e-12)
 
 
-def test_limits_report_collision_block_is_all_pairs_coal(robot_proto):
+@pytest.mark.parametrize("compiled", [None, False])
+def test_limits_report_collision_block_is_all_pairs_coal(robot_proto, compiled):
     """The ``collision`` entry of ``limits_report`` (nearest pair and its distance, colliding
-    pairs and their distances) is what all-pairs Coal gives, at a clear and a colliding
-    configuration."""
-    ch = FeasibilityChecker(robot_proto)
+    pairs and their distances) is what all-pairs Coal gives (every pair's distance by
+    ``CollisionChecker.distances(exact="all")``), at a clear and a colliding configuration, on
+    the compiled and the numpy route."""
+    ch = FeasibilityChecker(robot_proto, compiled=compiled)
     q0 = reference_configuration(robot_proto)
     qs = np.tile(q0, (126, 1))
     qs[:, robot_proto.joint_q_index("leg1_theta1")] += np.linspace(0.0, 2.5, 126)
@@ -239,3 +241,41 @@ def test_rho_limits_use_each_legs_own_link_lengths(tmp_path):
     g = robot.geometry
     nominal = np.sqrt(g.l2**2 + g.l3**2 - 2 * g.l2 * g.l3 * np.cos([lo, hi]))
     assert np.sum(inside_angle != ((L.rho >= nominal[0]) & (L.rho <= nominal[1]))) > 0
+
+
+@pytest.mark.parametrize("model_name", ["paper", "full"])
+def test_one_shot_route_equals_the_compiled_route(robot_proto, model_name):
+    """The route of the one-configuration commands (``compiled=False``: numpy leg quantities and
+    one all-pairs Coal pass, no numba) gives, on 300 configurations (near the reference and
+    random, some feasible, some colliding, some past a joint limit), the compiled route's
+    verdict, the first failed limit, every kinematic margin (to 1e-12 in m or rad), the
+    colliding pairs, and the nearest pair with its Coal distance (to 1e-12 m; the compiled
+    :meth:`CollisionChecker.nearest_pair` asks Coal for a few candidate pairs only)."""
+    from sixplusthree.model.feasibility import LIMITS
+
+    one = FeasibilityChecker(robot_proto, collision_model=model_name, compiled=False)
+    ref = FeasibilityChecker(robot_proto, collision_model=model_name)
+    assert not one.compiled and not one.collisions.compiled
+    rng = np.random.default_rng(23)
+    q0 = reference_configuration(robot_proto)
+    legs = np.array([robot_proto.joint_q_index(f"leg{i}_{j}") for i in (1, 2, 3)
+                     for j in ("theta1", "theta2", "elbow", "theta3", "knee")])
+    n = 300
+    q = np.tile(q0, (n, 1))
+    q[:, legs] += rng.normal(0.0, 1.0, (n, legs.size)) * np.where(np.arange(n) < 150, 0.1, 0.6)[:, None]
+    q[:, robot_proto.redundant_q] += rng.normal(0.0, 0.3, (n, 3))
+    seen = set()
+    for k in range(n):
+        rep = one.limits_report(q[k])
+        res = ref.check_configuration(q[k])
+        assert rep["within_limits"] == bool(res.ok[0])
+        assert rep["failed"][:1] == ([] if res.ok[0] else [res.failed[0]])
+        assert set(rep["failed"]) == {x for x in LIMITS[1:-1] if res.margins[x][0] < 0} | ({"collision"} if res.pairs[0] else set())
+        for x in LIMITS[1:-1]:
+            assert rep[x]["margin"] == pytest.approx(res.margins[x][0], abs=1e-12)
+        assert [tuple(c["links"]) for c in rep["collisions"]] == res.pairs[0]
+        i, d = ref.collisions.nearest_pair(q[k])
+        assert rep["collision"]["nearest_pair"] == list(ref.collisions.cyl.pair_bodies(i))
+        assert rep["collision"]["value"] == pytest.approx(d, abs=1e-12)
+        seen.add(res.failed[0])
+    assert seen >= {None, "collision", "spherical_range"}

@@ -17,8 +17,29 @@ import warnings
 
 from .errors import SixPlusThreeError
 
+#: every subcommand: module ``sixplusthree.commands.<name>``
 COMMANDS = ("urdf", "info", "ik", "fk", "singularity", "workspace", "dynamics", "simulate", "export", "view", "explore", "report",
             "sweep", "path", "identify", "calibrate")
+#: the one-line help each subcommand's parser registers: ``sixplusthree --help`` prints these
+#: without importing the command modules (and so numpy); a test checks the text equals the full parser's
+COMMAND_HELP = {
+    "urdf": "generate the URDF of the opened tree and the closure sidecar",
+    "info": "print a summary of the closed-loop model",
+    "ik": "inverse kinematics: motor angles and tree configuration of a platform pose",
+    "fk": "forward kinematics: platform pose and beta from the nine motor angles",
+    "singularity": "singularity analysis (Sec. IV): check a pose, beta locus, workspace maps",
+    "workspace": "translational and orientational workspaces (Sec. VII) with collisions",
+    "dynamics": "dynamics: exact and leg models, felt inertia, counterweights, tables",
+    "simulate": "simulate the robot under position control or in the collaborative mode with a simulated user",
+    "export": "export the robot to other formats (mjcf: MuJoCo XML with the loops closed)",
+    "view": "show the robot in meshcat (served, --html page or --png screenshot)",
+    "explore": "interactive explorer in the browser: move the platform, beta and the gripper, see every limit live",
+    "report": "build the whole robot report (HTML page, Markdown twin, summary.json, figures, data)",
+    "sweep": "parameter sweep of the design on Dask (resumable, Parquet results, Pareto figures)",
+    "path": "check, simulate or export a motion given as waypoints",
+    "identify": "identify the dynamic parameters from encoder and motor-torque logs",
+    "calibrate": "kinematic calibration: per-leg geometry and encoder zeros from measured poses",
+}
 
 
 # Every float literal with a leading minus, so that ``--position-mm -1e2 0 350`` reads -1e2 as a
@@ -80,17 +101,32 @@ class _Version(argparse.Action):
         parser.exit()
 
 
-def build_parser(only: str | None = None) -> argparse.ArgumentParser:
-    """The parser of every subcommand (or of ``only``, the one being run: the others' modules
-    are then not imported). It imports only the command modules' parser code: no Pinocchio,
-    scipy, matplotlib or meshcat (each handler imports what it needs when it runs)."""
+def _top_parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
     parser = _Parser(prog="sixplusthree", description="Model, analyse and simulate the backdrivable kinematically "
                      "redundant (6+3)-DOF hybrid parallel robot 3-[R(RR-RRR)SR]. SI units inside; flags in mm or "
                      "deg say so in their names.")
     parser.add_argument("--version", action=_Version)
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    return parser, parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand (or of ``only``, the one being run: the others' modules
+    are then not imported). It imports only the command modules' parser code: no Pinocchio,
+    scipy, matplotlib or meshcat (each handler imports what it needs when it runs)."""
+    parser, sub = _top_parser()
     for name in COMMANDS if only is None else (only,):
         importlib.import_module(f"sixplusthree.commands.{name}").register(sub)
+    return parser
+
+
+def summary_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every subcommand's name and one-line help (:data:`COMMAND_HELP`)
+    but none of their flags: what ``sixplusthree --help``, ``--version`` and a missing or unknown
+    subcommand need, built without importing a command module (no numpy). Its help text is
+    that of :func:`build_parser` (tested)."""
+    parser, sub = _top_parser()
+    for name in COMMANDS:
+        sub.add_parser(name, help=COMMAND_HELP[name])
     return parser
 
 
@@ -103,14 +139,16 @@ def _command_of(argv: list[str]) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``sixplusthree``: parse ``argv`` (default ``sys.argv[1:]``), run the command's handler
     and return its exit status (2 with a one-line message on bad input)."""
-    from .io import Terminated, install_signal_handlers
+    argv = sys.argv[1:] if argv is None else list(argv)
+    only = _command_of(argv)
+    # without a subcommand the parser only prints help or an error and exits: no command module
+    parser = build_parser(only=only) if only is not None else summary_parser()
+    args = parser.parse_args(argv)
+    from .io import Terminated, install_signal_handlers  # after parsing: --help needs neither (io imports numpy)
     from .memory import keep_freed_memory
 
     install_signal_handlers()  # SIGTERM/SIGHUP clean up as Ctrl-C does; a file-size limit is an error line
     keep_freed_memory()  # the batch studies reuse their freed arrays (sixplusthree.memory)
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser(only=_command_of(argv))
-    args = parser.parse_args(argv)
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         warnings.formatwarning = lambda m, c, *a, **k: f"sixplusthree: warning: {m}\n"

@@ -160,10 +160,12 @@ def dumps(obj) -> str:
 
 def limits_block(robot: Robot, q) -> dict:
     """The ``limits`` block of ``ik``, ``fk``, ``view`` (the workspace engine,
-    :meth:`sixplusthree.model.feasibility.FeasibilityChecker.limits_report`)."""
+    :meth:`sixplusthree.model.feasibility.FeasibilityChecker.limits_report`) on its numpy route
+    (``compiled=False``): one configuration once per process, where loading the compiled
+    kernels would cost more than the whole command."""
     from ..model.feasibility import FeasibilityChecker
 
-    return FeasibilityChecker(robot).limits_report(q)
+    return FeasibilityChecker(robot, compiled=False).limits_report(q)
 
 
 def print_limits(block: dict, warning: str) -> None:

@@ -168,7 +168,7 @@ def describe(robot: Robot, state, how: str) -> list[str]:
         )
     from ..model.feasibility import FeasibilityChecker
 
-    lim = FeasibilityChecker(robot).limits_report(state.q)  # the engine of ik, fk and workspace
+    lim = FeasibilityChecker(robot, compiled=False).limits_report(state.q)  # the engine of ik, fk and workspace
     lines.append(f"limits            within_limits {'yes' if lim['within_limits'] else 'NO: ' + ', '.join(lim['failed'])}")
     if not state.violations:
         lines.append("violations        none")

@@ -34,7 +34,6 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from . import capsules
 from .tree_kinematics import TreeKinematics
 
 #: configurations per block of the pair bounds (their temporaries then stay in the CPU caches:
@@ -45,6 +44,15 @@ SPHERE_TOL = 1e-5
 #: m; Coal's GJK cylinder distance differs from the exact one by at most ~1e-6 m
 #: (Coal's default GJK tolerance): bounds closer than this to the margin go to Coal.
 GJK_BAND = 1e-5
+
+
+def _capsules():
+    """The compiled kernels (:mod:`.capsules`), imported on first use: importing numba and
+    loading its cached kernels costs about a second, more than a one-configuration command's
+    whole work, so a checker built with ``compiled=False`` never imports them."""
+    from . import capsules
+
+    return capsules
 
 
 def geometry_data(gmodel: pin.GeometryModel) -> pin.GeometryData:
@@ -214,9 +222,15 @@ def _kernel_tables(kin: TreeKinematics, cyl: CylinderSet) -> tuple:
 
 
 class CollisionChecker:
-    """Distances of every registered pair of cylinders for N tree configurations at once."""
+    """Distances of every registered pair of cylinders for N tree configurations at once.
 
-    def __init__(self, model: pin.Model, gmodel: pin.GeometryModel, safety_distance: float, kinematics: TreeKinematics | None = None):
+    ``compiled``: None (default) the compiled kernels of :mod:`.capsules` where numba is
+    installed; False the numpy route and Coal (no numba import: what a command that checks one
+    configuration once per process wants).
+    """
+
+    def __init__(self, model: pin.Model, gmodel: pin.GeometryModel, safety_distance: float, kinematics: TreeKinematics | None = None,
+                 compiled: bool | None = None):
         self.model = model
         self.gmodel = gmodel
         self.safety = float(safety_distance)
@@ -228,7 +242,7 @@ class CollisionChecker:
         self._inner_radius = np.minimum(self.cyl.radius, self.cyl.half_length)
         self._inner_half = self.cyl.half_length - self._inner_radius
         #: the compiled kernels of :mod:`.capsules` (same bounds, tested equal); False: the numpy route
-        self.compiled = capsules.HAVE_NUMBA
+        self.compiled = _capsules().HAVE_NUMBA if compiled is None or compiled else False
         self._tables = _kernel_tables(self.kin, self.cyl)
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -255,7 +269,7 @@ class CollisionChecker:
         q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
         G, n = self.cyl.radius.size, q.shape[0]
         out = [np.empty((n, G, 3)) for _ in range(4)]
-        capsules.tree_segments(q, *self._tables, *out)
+        _capsules().tree_segments(q, *self._tables, *out)
         return out[0], out[1], out[2], out[3]
 
     def distances(self, q: np.ndarray, exact: str = "margin", pairs: np.ndarray | None = None, tight: float = 0.0) -> PairDistances:
@@ -288,7 +302,7 @@ class CollisionChecker:
             en, ep = np.nonzero(pairs)
             lo = np.empty(en.size)
             up = np.empty(en.size)
-            capsules.pair_bounds_entries(start, d, axis, cen, en, ep, c.first, c.second, *geo, lo, up)
+            _capsules().pair_bounds_entries(start, d, axis, cen, en, ep, c.first, c.second, *geo, lo, up)
             return self._finish_entries(q, n, en, ep, lo, up, exact, start.transpose(2, 1, 0), d.transpose(2, 1, 0))
         lower = np.empty((n, c.n_pairs))
         upper = np.empty((n, c.n_pairs))
@@ -296,7 +310,7 @@ class CollisionChecker:
         close = np.empty((n, c.n_pairs), dtype=bool)
         row_min = np.empty(n)
         row_close = np.empty(n, dtype=bool)
-        asked = capsules.pair_bounds_dense(start, d, axis, cen, c.first, c.second, *geo, lower, upper, ask, close, self.safety,
+        asked = _capsules().pair_bounds_dense(start, d, axis, cen, c.first, c.second, *geo, lower, upper, ask, close, self.safety,
                                            GJK_BAND, exact != "margin", row_min, row_close)
         if asked:
             rows, ks = np.nonzero(ask)
@@ -490,19 +504,31 @@ class CollisionChecker:
         q1 = np.atleast_2d(np.asarray(q, dtype=float))
         return self._coal_distances(q1, np.zeros(ks.size, dtype=np.int64), ks)
 
+    def pair_distances(self, q: np.ndarray) -> np.ndarray:
+        """Coal's distance (m) of every registered pair (P,) at one tree configuration q (nq,):
+        one all-pairs ``pin.computeDistances`` on the preallocated data (the requests of
+        :func:`geometry_data`), the reference of the bounds routes, no compiled kernel (about
+        0.2 ms for the 255 pairs of the prototype)."""
+        pin.computeDistances(self.model, self._data, self.gmodel, self._gdata, np.asarray(q, dtype=float).reshape(-1))
+        return np.array([r.min_distance for r in self._gdata.distanceResults])
+
     def nearest_pair(self, q: np.ndarray) -> tuple[int, float]:
         """(pair index, Coal's distance m) of the nearest pair at one tree configuration q (nq,):
-        the argmin of all-pairs Coal (``distances(q, exact="all")``), with Coal asked only for
-        the pairs whose capsule lower bound is within two GJK bands of the smallest Coal distance
-        found (the others cannot be nearer: Coal's cylinder distance is within GJK_BAND of the
-        true one, which the capsule bound does not exceed)."""
+        the argmin of all-pairs Coal (:meth:`pair_distances`; the first of equal minima). The
+        compiled route asks Coal only for the pairs whose capsule lower bound is within two GJK
+        bands of the smallest Coal distance found (the others cannot be nearer: Coal's cylinder
+        distance is within GJK_BAND of the true one, which the capsule bound does not exceed)."""
+        if not self.compiled:
+            d = self.pair_distances(np.atleast_2d(np.asarray(q, dtype=float))[0])
+            k = int(np.argmin(d))
+            return k, float(d[k])
         c = self.cyl
         q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float))[:1])
         start, d, axis, cen = self._segments(q1)
         P = c.n_pairs
         lo = np.empty(P)
         up = np.empty(P)
-        capsules.pair_bounds_entries(start, d, axis, cen, np.zeros(P, dtype=np.int64), np.arange(P, dtype=np.int64), c.first,
+        _capsules().pair_bounds_entries(start, d, axis, cen, np.zeros(P, dtype=np.int64), np.arange(P, dtype=np.int64), c.first,
                                      c.second, c.radius, self._sphere, self._inner_radius, self._inner_half, SPHERE_TOL, np.inf,
                                      -np.inf, lo, up)
         k0 = int(np.argmin(lo))

@@ -33,7 +33,6 @@ from ..errors import ParameterError
 from ..geometry import cross, dot
 from ..kinematics.inverse import solve_batch
 from ..kinematics.leg import DEFAULT_BRANCH, OK
-from . import capsules
 from .collision import CollisionChecker, PairDistances
 from .collision_models import full_collision_model
 from .configuration import JOINT_NAMES, joints_from_configuration, tree_configurations
@@ -108,10 +107,15 @@ class FeasibilityChecker:
 
     ``collision_model`` "paper" (the URDF's link cylinders) or "full" (adds motors,
     counterweights, rods, base stand); ``ignore_collisions`` checks the kinematic limits alone.
-    ``branch`` is the IK branch (default the working mode).
+    ``branch`` is the IK branch (default the working mode). ``compiled``: None (default) the
+    compiled kernels of :mod:`.capsules` where numba is installed (the batch studies, the
+    marches, the explorer); False the numpy route and Coal, without importing numba (importing
+    it and loading its cached kernels costs about a second: what ``ik``, ``fk`` and ``view``,
+    which check one configuration once per process, do not pay). Both give the same verdicts.
     """
 
-    def __init__(self, robot: Robot, collision_model: str = "paper", ignore_collisions: bool = False, branch=DEFAULT_BRANCH):
+    def __init__(self, robot: Robot, collision_model: str = "paper", ignore_collisions: bool = False, branch=DEFAULT_BRANCH,
+                 compiled: bool | None = None):
         if collision_model not in COLLISION_MODELS:
             raise ParameterError(f"collision model {collision_model!r} unknown; choose one of {', '.join(COLLISION_MODELS)}")
         self.robot = robot
@@ -127,7 +131,7 @@ class FeasibilityChecker:
         self.data = robot.create_data()
         self.gmodel = robot.collision_model if collision_model == "paper" else full_collision_model(robot)
         self.kinematics = TreeKinematics(robot.model)
-        self.collisions = CollisionChecker(robot.model, self.gmodel, lim.safety_distance, self.kinematics)
+        self.collisions = CollisionChecker(robot.model, self.gmodel, lim.safety_distance, self.kinematics, compiled=compiled)
         g = self.geometry
         # the s2-s7 angle interval as an interval of rho = |S_i - F_i| (law of cosines), per
         # leg with its own link lengths: (lo (3,), hi (3,)) m
@@ -137,7 +141,7 @@ class FeasibilityChecker:
         self.parallelogram = bool(np.isclose(g.l5, g.l2) and np.isclose(g.l6, g.l7))
         #: the compiled leg kernel (:func:`.capsules.leg_quantities`) for tree configurations;
         #: False: joints_from_configuration + :meth:`leg_state` (numpy, the reference)
-        self.compiled = capsules.HAVE_NUMBA
+        self.compiled = self.collisions.compiled
         model = robot.model
         per_leg = lambda v: np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (3,)))  # noqa: E731
         self._leg_tables = (
@@ -218,6 +222,8 @@ class FeasibilityChecker:
             p, Q, joints = joints_from_configuration(self.robot, q)
             beta = q[:, self.robot.redundant_q]
             return p, beta, self.leg_state(p, Q, beta, joints, np.ones((n, 3), dtype=bool))
+        from . import capsules
+
         a, rho, s27, sph = (np.empty((n, 3)) for _ in range(4))
         normal, link2, link3 = (np.empty((n, 3, 3)) for _ in range(3))
         p, beta = np.empty((n, 3)), np.empty((n, 3))
@@ -345,9 +351,15 @@ class FeasibilityChecker:
         """The ``limits`` block that ``ik``, ``fk``, ``view`` and the studies print: per limit the
         value closest to its bound, the bound, the margin (limit's unit, >= 0 inside) and
         ``ok``; ``within_limits``; ``failed`` (names); ``collisions`` (link pairs, distance).
+
+        One configuration q (nq,), one pass: the leg quantities of :meth:`configuration_legs`
+        (numpy with ``compiled=False``) and every pair's Coal distance from one all-pairs
+        ``pin.computeDistances`` (:meth:`CollisionChecker.pair_distances`), so the verdicts are
+        those of :meth:`check_configuration` (tested equal) and the collision numbers all-pairs
+        Coal's.
         """
-        res = self.check_configuration(q)
-        legs = res.legs
+        q = np.asarray(q, dtype=float)
+        _, _, legs = self.configuration_legs(q)
         lim = self.limits
         lo, hi = lim.s2_s7_angle
         block: dict = {}
@@ -358,7 +370,6 @@ class FeasibilityChecker:
                 e["leg"] = int(leg)
             block[name] = e
 
-        q = np.asarray(q, dtype=float)
         z = float(q[self._leg_tables[0] + 2])  # the platform joint's z
         entry("platform_z", z, {"min": lim.platform_min_z}, z - lim.platform_min_z, "m")
         # on Python floats (first extreme, as np.argmin / np.argmax)
@@ -380,17 +391,16 @@ class FeasibilityChecker:
         entry("beta_range", b[i], {"min": lo_b, "max": hi_b}, mb[i], "rad", i + 1)
         collisions = []
         if not self.ignore_collisions:
-            # Coal's values where all-pairs Coal would give them: the nearest pair and the close ones
-            k, dmin = self.collisions.nearest_pair(q)
+            d = self.collisions.pair_distances(q)
+            k = int(np.argmin(d))  # the first nearest, as CollisionChecker.nearest_pair
+            dmin = float(d[k])
+            close = np.nonzero(d < self.collisions.safety)[0].tolist()  # the verdict of CollisionChecker.distances
             block["collision"] = {
                 "value": dmin, "limit": {"min": lim.safety_distance}, "margin": dmin - lim.safety_distance, "unit": "m",
-                "ok": not bool(res.pairs[0]), "nearest_pair": list(self.collisions.cyl.pair_bodies(k)),
+                "ok": not close, "nearest_pair": list(self.collisions.cyl.pair_bodies(k)),
                 "model": self.collision_model_name,
             }
-            close = np.nonzero(res.distances.close[0])[0] if res.distances is not None else np.zeros(0, dtype=int)
-            exact = self.collisions.coal_distances(q, close) if close.size else ()
-            for row, dist in zip(close.tolist(), exact):
-                collisions.append({"links": list(self.collisions.cyl.pair_bodies(int(row))), "distance_m": float(dist)})
+            collisions = [{"links": list(self.collisions.cyl.pair_bodies(j)), "distance_m": float(d[j])} for j in close]
         failed = [k for k, v in block.items() if not v["ok"]]
         return {"within_limits": not failed, "failed": failed, "collisions": collisions,
                 "ignore_collisions": self.ignore_collisions, **block}
@@ -398,14 +408,13 @@ class FeasibilityChecker:
     # -------------------------------------------------------------------- violations
     def collision_violations(self, q: np.ndarray) -> list[Violation]:
         """Pairs of links closer than ``limits.safety_distance`` at the tree configuration q, one
-        entry per pair of links with their closest distance (m; Coal's, every pair exact)."""
+        entry per pair of links with their closest distance (m; Coal's, every pair exact: one
+        all-pairs :meth:`CollisionChecker.pair_distances`, no compiled kernel)."""
         margin = float(self.limits.safety_distance)
-        q1 = np.asarray(q, dtype=float)[None, :]
-        d = self.collisions.distances(q1)
+        exact = self.collisions.pair_distances(np.asarray(q, dtype=float))
         cyl = self.collisions.cyl
         by_links: dict[tuple[str, str], tuple[float, set[int]]] = {}
-        exact = self.collisions.distances(q1, exact="all").lower[0] if d.close.any() else None
-        for k in np.nonzero(d.close[0])[0]:
+        for k in np.nonzero(exact < self.collisions.safety)[0]:
             key = cyl.pair_bodies(int(k))
             dist = float(exact[k])
             d0, geoms = by_links.get(key, (np.inf, set()))

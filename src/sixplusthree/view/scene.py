@@ -226,7 +226,7 @@ def frame_state(
     violations: list[Violation] = []
     highlighted: dict[str, np.ndarray] = {}
     if options.violations:
-        violations = (FeasibilityChecker(robot) if checker is None else checker).violations(q)
+        violations = (FeasibilityChecker(robot, compiled=False) if checker is None else checker).violations(q)
         cm = robot.collision_model
         geoms: set[int] = set()
         for v in violations:
@@ -282,7 +282,7 @@ class RobotScene:
         self.robot = robot
         self.options = options or SceneOptions()
         #: what draws the violations of every frame (built once per scene)
-        self.checker = FeasibilityChecker(robot) if self.options.violations else None
+        self.checker = FeasibilityChecker(robot, compiled=False) if self.options.violations else None
         self.states: list[FrameState] = []
         self.fps: float | None = None
         self._closed = False
