@@ -507,8 +507,7 @@ class CollisionChecker:
     def pair_distances(self, q: np.ndarray) -> np.ndarray:
         """Coal's distance (m) of every registered pair (P,) at one tree configuration q (nq,):
         one all-pairs ``pin.computeDistances`` on the preallocated data (the requests of
-        :func:`geometry_data`), the reference of the bounds routes, no compiled kernel (about
-        0.2 ms for the 255 pairs of the prototype)."""
+        :func:`geometry_data`), the reference of the bounds routes, without a compiled kernel."""
         pin.computeDistances(self.model, self._data, self.gmodel, self._gdata, np.asarray(q, dtype=float).reshape(-1))
         return np.array([r.min_distance for r in self._gdata.distanceResults])
 
