@@ -46,13 +46,24 @@ SPHERE_TOL = 1e-5
 GJK_BAND = 1e-5
 
 
-def _capsules():
-    """The compiled kernels (:mod:`.capsules`), imported on first use: importing numba and
-    loading its cached kernels costs about a second, more than a one-configuration command's
-    whole work, so a checker built with ``compiled=False`` never imports them."""
-    from . import capsules
+class LazyKernels:
+    """Stands for :mod:`.capsules` (the compiled kernels) in a module's namespace until its first
+    attribute is read, which imports the kernels and puts the module in this stand-in's place.
+    Importing numba and loading its cached kernels costs about a second, more than the whole
+    work of a command that checks one configuration, so a checker built with
+    ``compiled=False`` never imports them."""
 
-    return capsules
+    def __init__(self, namespace: dict):
+        self._namespace = namespace
+
+    def __getattr__(self, name: str):
+        from . import capsules as kernels
+
+        self._namespace["capsules"] = kernels
+        return getattr(kernels, name)
+
+
+capsules = LazyKernels(globals())
 
 
 def geometry_data(gmodel: pin.GeometryModel) -> pin.GeometryData:
@@ -242,7 +253,7 @@ class CollisionChecker:
         self._inner_radius = np.minimum(self.cyl.radius, self.cyl.half_length)
         self._inner_half = self.cyl.half_length - self._inner_radius
         #: the compiled kernels of :mod:`.capsules` (same bounds, tested equal); False: the numpy route
-        self.compiled = _capsules().HAVE_NUMBA if compiled is None or compiled else False
+        self.compiled = capsules.HAVE_NUMBA if compiled is None or compiled else False
         self._tables = _kernel_tables(self.kin, self.cyl)
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -269,7 +280,7 @@ class CollisionChecker:
         q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
         G, n = self.cyl.radius.size, q.shape[0]
         out = [np.empty((n, G, 3)) for _ in range(4)]
-        _capsules().tree_segments(q, *self._tables, *out)
+        capsules.tree_segments(q, *self._tables, *out)
         return out[0], out[1], out[2], out[3]
 
     def distances(self, q: np.ndarray, exact: str = "margin", pairs: np.ndarray | None = None, tight: float = 0.0) -> PairDistances:
@@ -302,7 +313,7 @@ class CollisionChecker:
             en, ep = np.nonzero(pairs)
             lo = np.empty(en.size)
             up = np.empty(en.size)
-            _capsules().pair_bounds_entries(start, d, axis, cen, en, ep, c.first, c.second, *geo, lo, up)
+            capsules.pair_bounds_entries(start, d, axis, cen, en, ep, c.first, c.second, *geo, lo, up)
             return self._finish_entries(q, n, en, ep, lo, up, exact, start.transpose(2, 1, 0), d.transpose(2, 1, 0))
         lower = np.empty((n, c.n_pairs))
         upper = np.empty((n, c.n_pairs))
@@ -310,7 +321,7 @@ class CollisionChecker:
         close = np.empty((n, c.n_pairs), dtype=bool)
         row_min = np.empty(n)
         row_close = np.empty(n, dtype=bool)
-        asked = _capsules().pair_bounds_dense(start, d, axis, cen, c.first, c.second, *geo, lower, upper, ask, close, self.safety,
+        asked = capsules.pair_bounds_dense(start, d, axis, cen, c.first, c.second, *geo, lower, upper, ask, close, self.safety,
                                            GJK_BAND, exact != "margin", row_min, row_close)
         if asked:
             rows, ks = np.nonzero(ask)
@@ -527,7 +538,7 @@ class CollisionChecker:
         P = c.n_pairs
         lo = np.empty(P)
         up = np.empty(P)
-        _capsules().pair_bounds_entries(start, d, axis, cen, np.zeros(P, dtype=np.int64), np.arange(P, dtype=np.int64), c.first,
+        capsules.pair_bounds_entries(start, d, axis, cen, np.zeros(P, dtype=np.int64), np.arange(P, dtype=np.int64), c.first,
                                      c.second, c.radius, self._sphere, self._inner_radius, self._inner_half, SPHERE_TOL, np.inf,
                                      -np.inf, lo, up)
         k0 = int(np.argmin(lo))

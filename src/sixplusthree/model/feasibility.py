@@ -33,10 +33,12 @@ from ..errors import ParameterError
 from ..geometry import cross, dot
 from ..kinematics.inverse import solve_batch
 from ..kinematics.leg import DEFAULT_BRANCH, OK
-from .collision import CollisionChecker, PairDistances
+from .collision import CollisionChecker, LazyKernels, PairDistances
 from .collision_models import full_collision_model
 from .configuration import JOINT_NAMES, joints_from_configuration, tree_configurations
 from .tree_kinematics import TreeKinematics
+
+capsules = LazyKernels(globals())  # imported where a compiled route runs (compiled=False: never)
 
 if TYPE_CHECKING:
     from .loading import Robot
@@ -222,8 +224,6 @@ class FeasibilityChecker:
             p, Q, joints = joints_from_configuration(self.robot, q)
             beta = q[:, self.robot.redundant_q]
             return p, beta, self.leg_state(p, Q, beta, joints, np.ones((n, 3), dtype=bool))
-        from . import capsules
-
         a, rho, s27, sph = (np.empty((n, 3)) for _ in range(4))
         normal, link2, link3 = (np.empty((n, 3, 3)) for _ in range(3))
         p, beta = np.empty((n, 3)), np.empty((n, 3))
