@@ -56,6 +56,13 @@ def test_version_flag(capsys):
     assert capsys.readouterr().out.strip() == f"sixplusthree {__version__}"
 
 
+def test_python_m_runs_the_command_line():
+    from sixplusthree import __version__
+
+    out = subprocess.run([sys.executable, "-m", "sixplusthree", "--version"], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == f"sixplusthree {__version__}"
+
+
 @pytest.fixture
 def cache_dir(tmp_path, monkeypatch):
     d = tmp_path / "cache"
