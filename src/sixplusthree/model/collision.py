@@ -34,7 +34,6 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from . import capsules
 from .tree_kinematics import TreeKinematics
 
 #: configurations per block of the pair bounds (their temporaries then stay in the CPU caches:
@@ -45,6 +44,26 @@ SPHERE_TOL = 1e-5
 #: m; Coal's GJK cylinder distance differs from the exact one by at most ~1e-6 m
 #: (Coal's default GJK tolerance): bounds closer than this to the margin go to Coal.
 GJK_BAND = 1e-5
+
+
+class LazyKernels:
+    """Stands for :mod:`.capsules` (the compiled kernels) in a module's namespace until its first
+    attribute is read, which imports the kernels and puts the module in this stand-in's place.
+    Importing numba and loading its cached kernels costs about a second, more than the whole
+    work of a command that checks one configuration, so a checker built with
+    ``compiled=False`` never imports them."""
+
+    def __init__(self, namespace: dict):
+        self._namespace = namespace
+
+    def __getattr__(self, name: str):
+        from . import capsules as kernels
+
+        self._namespace["capsules"] = kernels
+        return getattr(kernels, name)
+
+
+capsules = LazyKernels(globals())
 
 
 def geometry_data(gmodel: pin.GeometryModel) -> pin.GeometryData:
@@ -214,9 +233,15 @@ def _kernel_tables(kin: TreeKinematics, cyl: CylinderSet) -> tuple:
 
 
 class CollisionChecker:
-    """Distances of every registered pair of cylinders for N tree configurations at once."""
+    """Distances of every registered pair of cylinders for N tree configurations at once.
 
-    def __init__(self, model: pin.Model, gmodel: pin.GeometryModel, safety_distance: float, kinematics: TreeKinematics | None = None):
+    ``compiled``: None (default) the compiled kernels of :mod:`.capsules` where numba is
+    installed; False the numpy route and Coal (no numba import: what a command that checks one
+    configuration once per process wants).
+    """
+
+    def __init__(self, model: pin.Model, gmodel: pin.GeometryModel, safety_distance: float, kinematics: TreeKinematics | None = None,
+                 compiled: bool | None = None):
         self.model = model
         self.gmodel = gmodel
         self.safety = float(safety_distance)
@@ -228,7 +253,7 @@ class CollisionChecker:
         self._inner_radius = np.minimum(self.cyl.radius, self.cyl.half_length)
         self._inner_half = self.cyl.half_length - self._inner_radius
         #: the compiled kernels of :mod:`.capsules` (same bounds, tested equal); False: the numpy route
-        self.compiled = capsules.HAVE_NUMBA
+        self.compiled = capsules.HAVE_NUMBA if compiled is None or compiled else False
         self._tables = _kernel_tables(self.kin, self.cyl)
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -490,12 +515,23 @@ class CollisionChecker:
         q1 = np.atleast_2d(np.asarray(q, dtype=float))
         return self._coal_distances(q1, np.zeros(ks.size, dtype=np.int64), ks)
 
+    def pair_distances(self, q: np.ndarray) -> np.ndarray:
+        """Coal's distance (m) of every registered pair (P,) at one tree configuration q (nq,):
+        one all-pairs ``pin.computeDistances`` on the preallocated data (the requests of
+        :func:`geometry_data`), the reference of the bounds routes, without a compiled kernel."""
+        pin.computeDistances(self.model, self._data, self.gmodel, self._gdata, np.asarray(q, dtype=float).reshape(-1))
+        return np.array([r.min_distance for r in self._gdata.distanceResults])
+
     def nearest_pair(self, q: np.ndarray) -> tuple[int, float]:
         """(pair index, Coal's distance m) of the nearest pair at one tree configuration q (nq,):
-        the argmin of all-pairs Coal (``distances(q, exact="all")``), with Coal asked only for
-        the pairs whose capsule lower bound is within two GJK bands of the smallest Coal distance
-        found (the others cannot be nearer: Coal's cylinder distance is within GJK_BAND of the
-        true one, which the capsule bound does not exceed)."""
+        the argmin of all-pairs Coal (:meth:`pair_distances`; the first of equal minima). The
+        compiled route asks Coal only for the pairs whose capsule lower bound is within two GJK
+        bands of the smallest Coal distance found (the others cannot be nearer: Coal's cylinder
+        distance is within GJK_BAND of the true one, which the capsule bound does not exceed)."""
+        if not self.compiled:
+            d = self.pair_distances(np.atleast_2d(np.asarray(q, dtype=float))[0])
+            k = int(np.argmin(d))
+            return k, float(d[k])
         c = self.cyl
         q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float))[:1])
         start, d, axis, cen = self._segments(q1)
