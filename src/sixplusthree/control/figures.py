@@ -7,10 +7,8 @@ import math
 
 import numpy as np
 
-from ..figures import envelope, pyplot
+from ..figures import envelope, figure
 from .switch import USER_GUIDANCE
-
-plt = pyplot()
 
 
 def _shade_guidance(ax, res) -> None:
@@ -23,7 +21,8 @@ def _shade_guidance(ax, res) -> None:
 
 
 def _fig(title: str):
-    fig, ax = plt.subplots(figsize=(7.0, 3.6), dpi=110)
+    fig = figure(figsize=(7.0, 3.6), dpi=110)
+    ax = fig.subplots()
     ax.set_title(title, fontsize=10)
     ax.grid(True, lw=0.3)
     return fig, ax
@@ -38,7 +37,8 @@ def scenario_figures(res) -> dict:
     target = "reference" if res.reference is not None else "hand target"
     if res.target is not None:
         # the target lies within a millimetre of the robot: drawn in black on top, and the difference below
-        fig, (ax, ax_d) = plt.subplots(2, 1, figsize=(7.0, 5.0), dpi=110, sharex=True, height_ratios=[2, 1])
+        fig = figure(figsize=(7.0, 5.0), dpi=110)
+        ax, ax_d = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
         ax.set_title(f"{res.name} ({who}): end-effector displacement (Fig. 15)", fontsize=10)
         ax.grid(True, lw=0.3)
         ax_d.grid(True, lw=0.3)
@@ -99,7 +99,8 @@ def scenario_figures(res) -> dict:
 
     # nine torques: one panel per leg, the command faint and its 50 ms moving mean on top (the encoder quantisation
     # makes the command noisy)
-    fig, axes = plt.subplots(3, 1, figsize=(7.0, 6.0), dpi=110, sharex=True)
+    fig = figure(figsize=(7.0, 6.0), dpi=110)
+    axes = fig.subplots(3, 1, sharex=True)
     n = max(1, int(round(0.05 / (t[1] - t[0])))) if len(t) > 1 else 1
     kernel = np.ones(n) / n
     for leg, ax in enumerate(axes):
@@ -117,7 +118,40 @@ def scenario_figures(res) -> dict:
     figs["torques.png"] = fig
     for f in figs.values():
         f.tight_layout()
+        # tight_layout leaves a placeholder layout engine, and savefig draws a figure with one twice (a
+        # draw without rendering for the layout, then the rendering): without it, once (the same pixels)
+        f.set_layout_engine(None)
+        _settle_legends(f)
     return figs
+
+
+def _settle_legends(fig) -> None:
+    """Give every legend of ``fig`` placed at "best" the fixed location that matplotlib's search
+    chooses now that the layout is final: the same pixels, but the search (which tests every
+    line's thousands of vertices against nine candidate boxes) runs once instead of at every
+    extent query of the drawing (two per legend and draw). Uses matplotlib's own search and anchoring
+    (private methods of ``Legend``); where they are missing the legend stays at "best"."""
+    from matplotlib.legend import Legend
+    from matplotlib.transforms import Bbox
+
+    legends = [ax.get_legend() for ax in fig.axes]
+    legends = [leg for leg in legends if leg is not None and getattr(leg, "_loc", None) == 0]
+    if not legends:
+        return
+    try:
+        renderer = fig._get_renderer()
+        names = {code: name for name, code in Legend.codes.items()}
+        for leg in legends:
+            box = leg._legend_box.get_bbox(renderer)
+            w, h = box.width, box.height
+            chosen = leg._find_best_position(w, h, renderer)
+            anchor = leg.get_bbox_to_anchor()
+            for code in range(1, len(Legend.codes)):
+                if tuple(leg._get_anchored_bbox(code, Bbox.from_bounds(0, 0, w, h), anchor, renderer)) == tuple(chosen):
+                    leg.set_loc(names[code])
+                    break
+    except (AttributeError, TypeError, ValueError, KeyError):
+        return
 
 
 def _fmt(v, scale=1.0, unit="", nd=3) -> str:
