@@ -115,8 +115,8 @@ JACOBIAN_STEP = 1e-3
 #: the starting poses of the identification are the forward kinematics' working solutions with beta
 #: preferred within its limits widened by this much: a model off by the build errors (the nominal
 #: one, with encoder zeros off by +-2 deg, or a first estimate) can put the beta of a pose planned
-#: near a limit just outside it, and the preference would then pick another, far branch (40 and 80
-#: planned poses, positions only, beta planned 0.5 deg inside its limits: a local minimum at 5
+#: near a limit just outside it, and the preference would then pick another, far branch (80 planned
+#: poses, positions only, beta planned 0.5 deg inside its limits: a local minimum at 5
 #: times the noise's residual and 0.27 mm held-out, 0.023 mm with the slack)
 FK_BETA_SLACK_RAD = np.deg2rad(10.0)
 

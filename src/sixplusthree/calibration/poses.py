@@ -26,12 +26,12 @@ BOX_M = np.array([0.08, 0.08, 0.06])  # half-widths of the sampled position box 
 TILT_RAD = 0.35  # roll, pitch and yaw sampled in +-TILT_RAD
 BETA_MARGIN_RAD = np.deg2rad(5.0)  # beta of random poses sampled this far inside its limits
 #: beta of the planner's candidates sampled this far inside its limits: nearly the full range (the
-#: random comparison poses are drawn as ``calibrate simulate --poses N`` draws them, 5 deg inside). The planner picks the extremes (with the 5 deg margin, 38 of
-#: the 120 beta of 40 planned poses lay in the outer 5 deg of [65, 115] deg), and the platform
-#: revolute tilts about rho_i are observable only through beta away from 90 deg; over [60.5,
-#: 119.5] deg instead of [65, 115] deg the held-out orientation error of 40 planned poses fell
-#: from 0.0078-0.0107 to 0.0060-0.0070 deg RMS (perturbation seeds 0-3, the calibration test's
-#: setting).
+#: random comparison poses are drawn as ``calibrate simulate --poses N`` draws them, 5 deg inside).
+#: The planner picks the extremes (with the 5 deg margin, 38 of the 120 beta of 40 planned poses
+#: lay in the outer 5 deg of [65, 115] deg), and the platform revolute tilts about rho_i are seen
+#: only through beta away from 90 deg; over [60.5, 119.5] deg instead of [65, 115] deg the
+#: held-out orientation error of 40 planned poses fell from 0.0078-0.0107 to 0.0061-0.0071 deg RMS
+#: (perturbation seeds 0-3, the calibration test's setting).
 PLAN_BETA_MARGIN_RAD = np.deg2rad(0.5)
 
 
