@@ -96,7 +96,7 @@ def test_the_patterns_tell_history_from_legitimate_text(line, flagged):
 #: the packages and modules whose public definitions must all have a docstring and whose
 #: ``robot`` parameters a type hint (kinematics and description sit below the model layer: they
 #: take a robot or its geometry, duck-typed, so only the docstring rule applies there)
-DOCUMENTED = ("__init__.py", "api.py", "calibration", "cli.py", "commands", "control", "description", "diskcache.py",
+DOCUMENTED = ("__init__.py", "__main__.py", "api.py", "calibration", "cli.py", "commands", "control", "description", "diskcache.py",
               "dynamics", "errors.py", "explore", "export", "figures.py", "geometry.py", "hot_paths.py",
               "identification", "io.py", "jit.py", "kinematics", "memory.py", "model", "orientation.py",
               "paper.py", "parameter_files.py", "parameters.py", "path", "progress.py", "report",
