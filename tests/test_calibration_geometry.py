@@ -255,3 +255,38 @@ def test_per_leg_validation(per_leg_file, tmp_path, edit, words):
     with pytest.raises(ParameterError) as exc:
         load_parameters(bad)
     assert words in str(exc.value) and "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize("body", ["spokes", "triangle"])
+def test_per_leg_platform_bars_join_the_robots_own_revolutes(per_leg_file, tmp_path, body):
+    """The platform's collision bars of a built robot end at its own d_i (in the platform plane),
+    not at the nominal R_p (cos phi_i, sin phi_i)."""
+    import xml.etree.ElementTree as ET
+
+    import yaml
+
+    from sixplusthree.description.urdf import build_description
+
+    path, _ = per_leg_file
+    doc = yaml.safe_load(path.read_text())
+    doc["limits"]["platform_body"] = body
+    alt = tmp_path / "built_robot.yaml"
+    alt.write_text(yaml.safe_dump(doc, sort_keys=False))
+    params = load_parameters(alt)
+    d = RobotGeometry.from_parameters(params).d[:, :2]
+    assert np.max(np.abs(d - params.geometry.R_p * np.stack([np.cos(np.deg2rad([0, 120, 240])),
+                                                              np.sin(np.deg2rad([0, 120, 240]))], axis=-1))) > 1e-4
+    link = next(e for e in ET.fromstring(build_description(alt).urdf).iter("link") if e.get("name") == "platform")
+    ends = []
+    for c in link.iter("collision"):
+        cyl = c.find("geometry/cylinder")
+        if cyl is None or c.find("origin").get("rpy").split()[1] == "0":  # the plate (if any) lies flat
+            continue
+        x, y, _ = (float(v) for v in c.find("origin").get("xyz").split())
+        a = float(c.find("origin").get("rpy").split()[2])
+        h = float(cyl.get("length")) / 2.0
+        ends.append(((x - h * np.cos(a), y - h * np.sin(a)), (x + h * np.cos(a), y + h * np.sin(a))))
+    ends = np.array(ends)
+    assert ends.shape == (3, 2, 2)
+    want = np.stack([np.zeros((3, 2)), d], axis=1) if body == "spokes" else np.stack([d, np.roll(d, -1, axis=0)], axis=1)
+    np.testing.assert_allclose(ends, want, atol=1e-12)

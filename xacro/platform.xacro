@@ -24,17 +24,29 @@
        and an optional disc under the platform (limits.platform_plate). -->
   <xacro:macro name="platform_bodies">
     <xacro:property name="Rp" value="${G['R_p']}"/>
-    <xacro:if value="${L['platform_body'] == 'triangle'}">
+    <xacro:if value="${L['platform_body'] == 'triangle' and X is not None}">
+      <!-- a built robot's bars d_i -> d_(i+1), from its own d_i -->
+      <xacro:platform_bar x0="${X['triangle'][0]['x0']}" y0="${X['triangle'][0]['y0']}" a="${X['triangle'][0]['a']}" length="${X['triangle'][0]['length']}"/>
+      <xacro:platform_bar x0="${X['triangle'][1]['x0']}" y0="${X['triangle'][1]['y0']}" a="${X['triangle'][1]['a']}" length="${X['triangle'][1]['length']}"/>
+      <xacro:platform_bar x0="${X['triangle'][2]['x0']}" y0="${X['triangle'][2]['y0']}" a="${X['triangle'][2]['a']}" length="${X['triangle'][2]['length']}"/>
+    </xacro:if>
+    <xacro:if value="${L['platform_body'] != 'triangle' and X is not None}">
+      <!-- a built robot's spokes from the centre to its own d_i -->
+      <xacro:platform_bar x0="0" y0="0" a="${X['spokes'][0]['a']}" length="${X['spokes'][0]['length']}"/>
+      <xacro:platform_bar x0="0" y0="0" a="${X['spokes'][1]['a']}" length="${X['spokes'][1]['length']}"/>
+      <xacro:platform_bar x0="0" y0="0" a="${X['spokes'][2]['a']}" length="${X['spokes'][2]['length']}"/>
+    </xacro:if>
+    <xacro:if value="${L['platform_body'] == 'triangle' and X is None}">
       <!-- bar d_i -> d_j: from R_p (cos phi_i, sin phi_i) in direction phi_i + 150 deg -->
       <xacro:platform_bar x0="${Rp}" y0="0" a="${5.0 * pi / 6.0}" length="${Rp * sqrt(3.0)}"/>
       <xacro:platform_bar x0="${Rp * cos(2.0 * pi / 3.0)}" y0="${Rp * sin(2.0 * pi / 3.0)}" a="${3.0 * pi / 2.0}" length="${Rp * sqrt(3.0)}"/>
       <xacro:platform_bar x0="${Rp * cos(4.0 * pi / 3.0)}" y0="${Rp * sin(4.0 * pi / 3.0)}" a="${pi / 6.0}" length="${Rp * sqrt(3.0)}"/>
     </xacro:if>
-    <xacro:unless value="${L['platform_body'] == 'triangle'}">
+    <xacro:if value="${L['platform_body'] != 'triangle' and X is None}">
       <xacro:platform_bar x0="0" y0="0" a="0" length="${Rp}"/>
       <xacro:platform_bar x0="0" y0="0" a="${2.0 * pi / 3.0}" length="${Rp}"/>
       <xacro:platform_bar x0="0" y0="0" a="${4.0 * pi / 3.0}" length="${Rp}"/>
-    </xacro:unless>
+    </xacro:if>
     <xacro:if value="${L['platform_plate'] is not None}">
       <xacro:property name="pl" value="${L['platform_plate']}"/>
       <xacro:property name="pz" value="${-(rad + pl['thickness'] / 2.0)}"/>

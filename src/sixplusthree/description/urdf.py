@@ -128,7 +128,19 @@ def per_leg_frames(params: RobotParameters) -> dict:
                "S_offset": float(geom.S_offset[i])}
         leg |= {k: float(getattr(geom.legs, k)[i]) for k in ("l_e1", "l2", "l3", "l4", "l5", "l6", "l7")}
         legs.append(leg)
-    return {"legs": legs}
+    # the platform's bars between its revolutes (limits.platform_body) join this robot's d_i, in
+    # the platform plane (a d_i off the plane keeps its bar in the plane: the body is a collision
+    # envelope, the revolute's position is exact): (x0, y0) m, direction a rad, length m
+    d = [geom.d[i][:2] for i in range(3)]
+    spokes = [_bar((0.0, 0.0), d[i]) for i in range(3)]
+    triangle = [_bar(d[i], d[(i + 1) % 3]) for i in range(3)]
+    return {"legs": legs, "spokes": spokes, "triangle": triangle}
+
+
+def _bar(a, b) -> dict:
+    """A platform bar from point a to point b of the platform plane (m): start, direction, length."""
+    dx, dy = float(b[0] - a[0]), float(b[1] - a[1])
+    return {"x0": float(a[0]), "y0": float(a[1]), "a": math.atan2(dy, dx), "length": math.hypot(dx, dy)}
 
 
 def _xyz(v) -> str:
