@@ -64,7 +64,7 @@ def _capsules(checker, dist):
 
 
 @pytest.mark.parametrize("kind", ["translational", "orientational"])
-@pytest.mark.parametrize("fraction", [M.PROOF_FRACTION, M.PROOF_FRACTION * M.PROOF_EXTENSION])
+@pytest.mark.parametrize("fraction", M.PROOF_LEVELS)
 def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, checker, kind, fraction):
     n = 300
     pose, rates, step = _rays(kind, robot_paper, n, seed=3)
@@ -78,8 +78,8 @@ def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, che
     frames = M.PairFrames.of(checker)
     P = checker.collisions.cyl.n_pairs
     rows, cols = np.repeat(np.arange(ok.size), P), np.tile(np.arange(P), ok.size)
-    w = M._link_rates(checker, sub, r_ok, c, step)
-    turn = w[1] + w[2]  # the five-bar angle's rate: the parallelogram sides' translation bound
+    *w, turn = M._link_rates(checker, sub, r_ok, c, step, psi=True)  # turn: the five-bar angle's rate
+    assert np.all(turn <= w[1] + w[2])
     rate = M.pair_rates(frames, M.speed_tables(checker, r_ok, *w), rows, cols, turn).reshape(ok.size, P)
     translating = M._translation_rates(frames, turn, rows, cols).reshape(ok.size, P)
     assert frames.translates.sum() == 6 and np.all(np.isfinite(translating[:, frames.translates]))

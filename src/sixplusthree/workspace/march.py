@@ -57,11 +57,12 @@ from ..model.feasibility import FeasibilityChecker, FeasibilityResult
 from .speed_bounds import BODY_KINDS, N_PIECES, checker_anchors
 
 COOLDOWN = 4
-#: pair proofs: the stretch c = PROOF_FRACTION x s1 (tight rates), then for the pairs proven
-#: over all of it the longer stretch c x PROOF_EXTENSION (``pair_clearance``); chosen on slabs
-#: of both paper-resolution workspaces (fewest evaluations x cost)
-PROOF_FRACTION = 0.25
-PROOF_EXTENSION = 4.0
+#: pair proofs: a ladder of stretches c_j = PROOF_LEVELS[j] x s1 (s1 the kinematic stretch):
+#: over each c_j the tight rates with the cut pieces, then for the pairs proven over all of
+#: c_j the whole cylinders over c_(j+1) (``pair_clearance``); the best proof of the ladder
+#: counts. Chosen on slabs of the paper-resolution translational workspace (fewest evaluations
+#: x cost: (0.25, 1) 44,064 poses on five layers, (0.25, 0.5, 1) 37,566, one more rung 37,092)
+PROOF_LEVELS = (0.25, 0.5, 1.0)
 #: rays marched together by one worker: their (rays x pairs) arrays stay small enough for the
 #: CPU caches (2000 rays: 8 % faster than 4000 at paper resolution, 360-ray layers and torsions)
 RAYS_PER_CHUNK = 2000
@@ -116,7 +117,8 @@ def _kinematic_stretch(checker: FeasibilityChecker, res: FeasibilityResult, rate
     return np.maximum(s1, 0.0)
 
 
-def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s: np.ndarray, step: float = 0.0):
+def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s: np.ndarray, step: float = 0.0,
+                psi: bool = False):
     """Angular rate bounds (each (M, 3)) valid over a stretch s, (w1, w2, w3, o2, o3): the
     five-bar plane's turn about e_i1 (w1), link i2's and link i3's turns in the plane (w2, w3),
     and the whole angular speeds of links i2 and i3 (o2, o3; links i5 and i6 turn as i2 and i3).
@@ -134,7 +136,13 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     Up to the kinematic stretch s1 the limits hold everywhere; beyond it they hold at the
     grid points the march has found feasible, so there the clip is widened by v_S x step / 2
     (every point of the path is within half a step of such a grid point). ``step`` = 0: the
-    stretch must not exceed s1."""
+    stretch must not exceed s1.
+
+    ``psi``: also (M, 3) a bound of the rate of each five-bar angle psi_i (appended): from
+    rho^2 = l2^2 + l3^2 - 2 l2 l3 cos(psi), |psi'| = rho |rho'| / (l2 l3 sin psi), with rho at
+    most its upper clip, |rho'| <= v_S, and never more than w2 + w3; with ``rates.u_S``, rho' =
+    u . w (w the unit vector F_i -> S_i, which turns at most at v_S / rho), so |rho'| <=
+    |u . w(0)| + |u| v_S s / rho_lb."""
     legs = res.legs
     lim = checker.limits
     vS = np.maximum(rates.v_S, 1e-12)
@@ -158,7 +166,16 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
         p2 = np.minimum(w2, (np.abs((u * legs.link3).sum(-1)) + grow * o3) / (l2 * sin_lb))
         o2, o3 = np.minimum(o2, np.hypot(p1, p2)), np.minimum(o3, np.hypot(p1, p3))
         w1, w2, w3 = p1, p2, p3
-    return w1, w2, w3, o2, o3
+    if not psi:
+        return w1, w2, w3, o2, o3
+    rho_rate = vS
+    if rates.u_S is not None and legs.link2 is not None:
+        u = rates.u_S[:, None, :]
+        wdir = (l2[:, None] * legs.link2 + l3[:, None] * legs.link3) / np.maximum(legs.rho, 1e-300)[..., None]
+        r_lb = np.maximum(r1, 1e-300)
+        rho_rate = np.minimum(vS, np.abs((u * wdir).sum(-1)) + np.sqrt((u * u).sum(-1)) * vS * s[:, None] / r_lb)
+    dpsi = np.minimum(w2 + w3, r2 * rho_rate / (l2 * l3 * sin_lb))
+    return w1, w2, w3, o2, o3, dpsi
 
 
 FRAMES = ("world", "platform", "leg")
@@ -333,31 +350,44 @@ def _piece_slack(checker: FeasibilityChecker, dist, pos: np.ndarray, cut: np.nda
 
 
 def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: FeasibilityResult, rates: RayRates, rows: np.ndarray,
-                   cols: np.ndarray, dist, pos: np.ndarray, step: float, need: np.ndarray | None = None,
+                   cols: np.ndarray, dist, pos: np.ndarray, step: float, need_rows: np.ndarray | None = None,
                    compiled: bool | None = None) -> np.ndarray:
     """Stretch (units of s) over which pair ``cols`` of feasible pose ``rows`` (flat entries;
     ``dist.rows(pos)`` are their distances) provably stays clear of the safety distance.
 
     For a stretch c the speed bounds of :func:`speed_tables` hold (:func:`_link_rates`), so the
-    pair is clear over min(c, slack / rate(c)). First c = PROOF_FRACTION x s1 (s1 the kinematic
-    stretch: short, so tight rates); where that proves less than ``need`` (units of s; default
-    c), the cylinder with the larger reach is cut into pieces, each with its own slack and its
-    own (smaller) reach: the pair is clear while every piece is. Entries proven over all of c
-    (pairs far from the margin) then try the longer stretch c x PROOF_EXTENSION (looser rates
-    but a larger slack), so they need not be evaluated again soon.
+    pair is clear over min(c, slack / rate(c)). On each rung of the ladder c_j = PROOF_LEVELS[j]
+    x s1 (s1 the kinematic stretch; short stretches have tight rates): where the whole pair
+    proves less than ``need_rows`` (units of s, per row; default c_j), the cylinder with the larger reach is
+    cut into pieces, each with its own slack and its own (smaller) reach: the pair is clear while
+    every piece is; entries proven over all of c_j (pairs far from the margin) then try the
+    longer stretch c_(j+1) with the whole cylinders (looser rates but a larger slack), so they
+    need not be evaluated again soon. Every rung is a proof; the longest counts.
 
     ``compiled`` (default: where numba is installed) runs the per-entry part in
     :func:`sixplusthree.model.capsules.pair_clearance_entries`; False: this numpy route, the
     reference (tested equal)."""
     s1 = _kinematic_stretch(checker, res, rates)
-    if capsules.HAVE_NUMBA if compiled is None else compiled:
-        return _pair_clearance_compiled(checker, frames, res, rates, rows, cols, dist, pos, step, need, s1)
+    rung = _rung_compiled if (capsules.HAVE_NUMBA if compiled is None else compiled) else _rung_numpy
+    ws = [_link_rates(checker, res, rates, s1 * f, step, psi=True) for f in PROOF_LEVELS]
+    parts = [speed_tables(checker, rates, *w[:5], pieces=True) for w in ws]
+    need = None if need_rows is None else need_rows[rows]
+    best = None
+    for j in range(len(PROOF_LEVELS) - 1):
+        got = rung(checker, frames, rates, rows, cols, dist, pos, need, s1 * PROOF_LEVELS[j], s1 * PROOF_LEVELS[j + 1], ws[j], ws[j + 1],
+                   parts[j], parts[j + 1])
+        best = got if best is None else np.maximum(best, got)
+    return best
+
+
+def _rung_numpy(checker, frames: PairFrames, rates, rows, cols, dist, pos, need, c_row, cx_row, w, wx, parts, parts_x) -> np.ndarray:
+    """One rung of :func:`pair_clearance` in numpy: stretch c (pieces where short), then cx."""
+    reach = checker_anchors(checker).reach
     lower, exact = dist.lower[pos, cols], dist.exact[pos, cols]
     slack = np.maximum(pair_slack(checker, lower, exact), 0.0)
-    w = _link_rates(checker, res, rates, s1 * PROOF_FRACTION, step)
-    parts, turn = speed_tables(checker, rates, *w, pieces=True), w[1] + w[2]
-    c = s1[rows] * PROOF_FRACTION
-    best = np.minimum(c, slack / np.maximum(pair_rates(frames, parts[0] + parts[1] * checker_anchors(checker).reach, rows, cols, turn), 1e-300))
+    turn = w[5]
+    c = c_row[rows]
+    best = np.minimum(c, slack / np.maximum(pair_rates(frames, parts[0] + parts[1] * reach, rows, cols, turn), 1e-300))
     want = c if need is None else np.minimum(need, c)
     e = np.nonzero((best < want) & np.isfinite(lower) & frames.cut_link3[cols])[0] if dist.start is not None else np.zeros(0, int)
     if e.size:
@@ -368,30 +398,25 @@ def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: Feasibi
         best[e] = np.maximum(best[e], np.minimum(c[e], (ps / np.maximum(pr, 1e-300)).min(axis=0)))
     e = np.nonzero(best >= c * (1.0 - 1e-9))[0]
     if e.size:
-        cx = s1 * (PROOF_FRACTION * PROOF_EXTENSION)
-        wx = _link_rates(checker, res, rates, cx, step)
-        tab = speed_tables(checker, rates, *wx)
-        best[e] = np.maximum(best[e], np.minimum(cx[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e], wx[1] + wx[2]), 1e-300)))
+        tab = parts_x[0] + parts_x[1] * reach
+        best[e] = np.maximum(best[e], np.minimum(cx_row[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e], wx[5]), 1e-300)))
     return best
 
 
-def _pair_clearance_compiled(checker, frames: PairFrames, res, rates, rows, cols, dist, pos, step, need, s1) -> np.ndarray:
-    """:func:`pair_clearance` with its per-entry part compiled: the speed tables per row in
-    numpy, every entry in one kernel call."""
+def _rung_compiled(checker, frames: PairFrames, rates, rows, cols, dist, pos, need, c, cx, w, wx, parts, parts_x) -> np.ndarray:
+    """:func:`_rung_numpy` with its per-entry part compiled: the speed tables per row in numpy,
+    every entry in one kernel call."""
     an = checker_anchors(checker)
-    w = _link_rates(checker, res, rates, s1 * PROOF_FRACTION, step)
-    A, B = speed_tables(checker, rates, *w, pieces=True)
-    cx = s1 * (PROOF_FRACTION * PROOF_EXTENSION)
-    wx = _link_rates(checker, res, rates, cx, step)
-    X = speed_tables(checker, rates, *wx)
+    A, B = parts
+    X = parts_x[0] + parts_x[1] * an.reach
     seg = dist.start is not None
     empty = np.zeros((3, 1, 1))
     out = np.empty(rows.size)
     capsules.pair_clearance_entries(
-        rows, cols, pos, dist.lower, dist.exact, s1 * PROOF_FRACTION, cx, need if need is not None else np.zeros(0), need is not None,
+        rows, cols, pos, dist.lower, dist.exact, c, cx, need if need is not None else np.zeros(0), need is not None,
         np.ascontiguousarray(A), np.ascontiguousarray(B), np.ascontiguousarray(X), frames.first, frames.second, frames.primary,
         frames.platform, frames.cut_first, frames.cut_link3, frames.translates, frames.arm, frames.leg,
-        np.ascontiguousarray(w[1] + w[2]), np.ascontiguousarray(wx[1] + wx[2]), an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
+        np.ascontiguousarray(w[5]), np.ascontiguousarray(wx[5]), an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
         dist.start if seg else empty, dist.direction if seg else empty, seg, float(checker.limits.safety_distance), float(GJK_BAND), out)
     return out
 
@@ -544,13 +569,12 @@ class _PairProofs:
     def renewals(self, kin: FeasibilityResult, rays: np.ndarray, k: np.ndarray, rates: RayRates, stage: dict) -> np.ndarray:
         """The pairs to evaluate at grid index k of ``rays`` given the result of the kinematic
         limits there (the mask for ``check_poses(pairs=...)``): those whose proofs end before
-        the jump J the kinematic margins allow (:func:`safe_distance`), J capped at
-        PROOF_FRACTION x s1, past which only the far pairs' proofs reach (renewing the others
-        for a longer jump would be wasted). Stores J and the mask in ``stage``."""
+        the jump J the kinematic margins allow (:func:`safe_distance`). Stores J and the mask
+        in ``stage``."""
         J = np.zeros(rays.size, dtype=np.int64)
         if np.any(kin.ok):
             sub, r_ok = _subset(kin, kin.ok), rates.take(np.nonzero(kin.ok)[0])
-            J[kin.ok] = _steps(safe_distance(self.checker, sub, r_ok, self.step, PROOF_FRACTION), self.step, self.n_steps)
+            J[kin.ok] = _steps(safe_distance(self.checker, sub, r_ok, self.step), self.step, self.n_steps)
         stage["J"] = J
         stage["todo"] = self.todo(rays, k, J)
         return stage["todo"]
@@ -570,7 +594,7 @@ class _PairProofs:
         d = res.distances  # computed for the kinematically feasible rows, which include every ok row
         pos = np.searchsorted(res.distance_rows, np.nonzero(ok)[0])[er]
         st = pair_clearance(self.checker, self.frames, _subset(res, ok, distances=False), rates.take(good_rays), er, ec, d, pos, self.step,
-                            need=(ahead[er] + 1) * self.step)
+                            need_rows=(ahead + 1) * self.step)
         add = np.floor(np.minimum(st / self.step, self.n_steps + 1.0) * (1.0 - 1e-12)).astype(np.int64)
         rr = good_rays[er]
         self.clear[rr, ec] = np.maximum(self.clear[rr, ec], k_good[er] + add)
