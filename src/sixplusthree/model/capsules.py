@@ -40,7 +40,8 @@ if HAVE_NUMBA:
 else:  # pragma: no cover - exercised where numba is absent
     _inline = jit
 
-__all__ = ["HAVE_NUMBA", "tree_segments", "pair_bounds_dense", "pair_bounds_entries", "leg_quantities", "pair_clearance_entries"]
+__all__ = ["HAVE_NUMBA", "tree_segments", "pair_bounds_dense", "pair_bounds_entries", "scatter_entries", "leg_quantities",
+           "pair_clearance_entries"]
 
 
 @_inline
@@ -179,6 +180,35 @@ def pair_bounds_entries(start, d, ax, cen, rows, ks, first, second, radius, sphe
         else:
             lower[e] = lo
             upper[e] = np.inf
+
+
+@jit
+def scatter_entries(rows, ks, lo, up, ex, close, lower, upper, exact, close_mask, row_min, row_close):
+    """The (N, P) arrays of evaluated entries (configuration rows[e], pair ks[e]): ``lower``,
+    ``upper`` inf and ``exact``, ``close_mask`` False where not evaluated, the entries' values
+    elsewhere; per configuration ``row_min`` the smallest distance that decides the verdict
+    (``lo`` where exact, else ``up`` where close, else ``lo``; inf without entries) and
+    ``row_close`` whether any entry is close."""
+    N, P = lower.shape
+    for n in range(N):
+        row_min[n] = np.inf
+        row_close[n] = False
+        for k in range(P):
+            lower[n, k] = np.inf
+            upper[n, k] = np.inf
+            exact[n, k] = False
+            close_mask[n, k] = False
+    for e in range(rows.shape[0]):
+        n, k = rows[e], ks[e]
+        lower[n, k] = lo[e]
+        upper[n, k] = up[e]
+        exact[n, k] = ex[e]
+        close_mask[n, k] = close[e]
+        v = lo[e] if (ex[e] or not close[e]) else up[e]
+        if v < row_min[n]:
+            row_min[n] = v
+        if close[e]:
+            row_close[n] = True
 
 
 @jit

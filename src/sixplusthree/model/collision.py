@@ -178,8 +178,9 @@ class PairDistances:
     #: axis segment, for callers that bound pieces of it (the march's clearance proofs)
     start: np.ndarray | None = None
     direction: np.ndarray | None = None
-    #: (N,) per configuration (dense compiled route): the smallest distance that decides the
-    #: verdict (Coal's where exact, else upper where close, else lower) and whether any pair is close
+    #: (N,) per configuration (dense compiled route and evaluated entries): the smallest distance
+    #: that decides the verdict (Coal's where exact, else upper where close, else lower; inf where
+    #: no pair was evaluated) and whether any pair is close
     row_min: np.ndarray | None = None
     row_close: np.ndarray | None = None
 
@@ -450,7 +451,9 @@ class CollisionChecker:
 
     def _finish_entries(self, q, n: int, en, ep, lo, up, exact: str, start, d) -> PairDistances:
         """Coal where the bounds of the entries (configuration en, pair ep) straddle the margin,
-        the verdicts, and the (N, P) arrays (inf where not evaluated) with the axis segments."""
+        the verdicts, and the (N, P) arrays (inf where not evaluated) with the axis segments and
+        the per-configuration ``row_min``, ``row_close`` (compiled: one pass,
+        :func:`.capsules.scatter_entries`)."""
         P = self.cyl.n_pairs
         ask = self._ask(lo, up, exact)
         ex = np.zeros(lo.shape, dtype=bool)
@@ -460,15 +463,28 @@ class CollisionChecker:
         ex[e] = True
         calls += e.size
         close = np.where(ex, lo < self.safety, up < self.safety - GJK_BAND)
-        lower = np.full((n, P), np.inf)
-        upper = np.full((n, P), np.inf)
-        exact_mask = np.zeros((n, P), dtype=bool)
-        close_mask = np.zeros((n, P), dtype=bool)
-        lower[en, ep] = lo
-        upper[en, ep] = up
-        exact_mask[en, ep] = ex
-        close_mask[en, ep] = close
-        return PairDistances(lower, upper, exact_mask, close_mask, calls, start, d)
+        lower = np.empty((n, P))
+        upper = np.empty((n, P))
+        exact_mask = np.empty((n, P), dtype=bool)
+        close_mask = np.empty((n, P), dtype=bool)
+        row_min = np.empty(n)
+        row_close = np.empty(n, dtype=bool)
+        if self.compiled:
+            capsules.scatter_entries(en, ep, lo, up, ex, close, lower, upper, exact_mask, close_mask, row_min, row_close)
+        else:
+            lower.fill(np.inf)
+            upper.fill(np.inf)
+            exact_mask.fill(False)
+            close_mask.fill(False)
+            lower[en, ep] = lo
+            upper[en, ep] = up
+            exact_mask[en, ep] = ex
+            close_mask[en, ep] = close
+            row_min.fill(np.inf)
+            np.minimum.at(row_min, en, np.where(ex, lo, np.where(close, up, lo)))
+            row_close.fill(False)
+            row_close[en[close]] = True
+        return PairDistances(lower, upper, exact_mask, close_mask, calls, start, d, row_min, row_close)
 
     def _coal_distances(self, q: np.ndarray, rows: np.ndarray, ks: np.ndarray) -> np.ndarray:
         """Coal's distances of pairs ``ks`` at configurations ``rows`` of q (entries sorted by
