@@ -41,7 +41,7 @@ else:  # pragma: no cover - exercised where numba is absent
     _inline = jit
 
 __all__ = ["HAVE_NUMBA", "tree_segments", "pair_bounds_dense", "pair_bounds_entries", "scatter_entries", "leg_quantities",
-           "pair_clearance_entries"]
+           "pair_clearance_entries", "speed_parts"]
 
 
 @_inline
@@ -382,20 +382,23 @@ def _frame_rate(A, B, f, r, ga, gb, ra, rb):
 
 
 @jit
-def pair_clearance_entries(rows, cols, pos, lower, exact, c, cx, need, has_need, A, B, X, first, second, primary, platform,
-                           cut_first, cut_link3, translates, arm, leg, turn_c, turn_x, reach, piece_reach, piece_cuts, radius, start, direction, has_segments,
-                           safety, band, out):
+def pair_clearance_entries(rows, cols, pos, lower, exact, C, need, has_need, A, B, first, second, primary, platform,
+                           cut_first, cut_link3, translates, arm, leg, turn, reach, piece_reach, piece_cuts, radius, start, direction,
+                           has_segments, safety, band, out):
     """The per-entry part of the workspace march's pair proof (``workspace.march.pair_clearance``,
-    its numpy reference, same formulas and order): for each entry e (feasible row ``rows[e]``,
-    pair ``cols[e]``, distance row ``pos[e]``), out[e] = the stretch (units of the ray parameter)
-    over which the pair stays clear, from its slack (``lower``/``exact``, m) and the rates of the
-    speed tables A + B reach (stretch ``c[row]``; frames world 0, platform 1, leg 2, (3, M, G)),
-    with the cut cylinder's pieces (``piece_cuts``, ``piece_reach``) where the whole proves less
-    than ``need`` (or c), and the longer stretch ``cx[row]`` (tables ``X``, rates per unit of
-    the parameter) where the whole stretch c is proven; the pairs that ``translates`` (opposite
-    sides of a parallelogram) also at most ``arm`` x the leg's five-bar angle rate ``turn_c``
-    (``turn_x`` over cx)."""
+    its numpy reference, same formulas and order) over its ladder of stretches: for each entry e
+    (feasible row ``rows[e]``, pair ``cols[e]``, distance row ``pos[e]``), out[e] = the longest
+    stretch (units of the ray parameter) over which the pair is proven to stay clear, from its
+    slack (``lower``/``exact``, m) and, per rung j, the rates of the speed tables A[j] + B[j]
+    reach (stretch ``C[j, row]``; frames world 0, platform 1, leg 2; (L, 3, M, G)), with the cut
+    cylinder's pieces (``piece_cuts``, ``piece_reach``) where the whole proves less than
+    ``need`` (or C[j]), and the longer stretch C[j + 1] (tables A[j + 1] + B[j + 1] reach, whole
+    cylinders) where the whole stretch C[j] is proven; the pairs that ``translates`` (opposite
+    sides of a parallelogram) also at most ``arm`` x the leg's five-bar angle rate ``turn[j]``
+    (L, M, 3). The pieces' slacks are computed once per entry."""
     npieces = piece_reach.shape[1]
+    nl = C.shape[0]
+    pslack = np.empty(npieces)
     for e in range(rows.shape[0]):
         r, p, ps = rows[e], cols[e], pos[e]
         lo = lower[ps, p]
@@ -403,41 +406,90 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, c, cx, need, has_need,
         slack = _nmax(tlb - safety - band, 0.0)
         ga, gb = first[p], second[p]
         ra, rb = reach[ga], reach[gb]
-        rate = _frame_rate(A, B, primary[p], r, ga, gb, ra, rb)
-        if platform[p]:
-            rate = _nmin(rate, _frame_rate(A, B, 1, r, ga, gb, ra, rb))
-        tr = arm[p] * turn_c[r, leg[p]] if translates[p] else np.inf
-        rate = _nmin(rate, tr)
-        ce = c[r]
-        best = _nmin(ce, slack / _nmax(rate, 1e-300))
-        want = _nmin(need[e], ce) if has_need else ce
-        if has_segments and best < want and math.isfinite(lo) and cut_link3[p]:
-            if cut_first[p]:
-                gc, go = ga, gb
-            else:
-                gc, go = gb, ga
-            radii = radius[gc] + radius[go]
-            sbx, sby, sbz = start[0, go, ps], start[1, go, ps], start[2, go, ps]
-            dbx, dby, dbz = direction[0, go, ps], direction[1, go, ps], direction[2, go, ps]
-            dax, day, daz = direction[0, gc, ps], direction[1, gc, ps], direction[2, gc, ps]
-            piece_best = np.inf
-            for j in range(npieces):
-                t0, t1 = piece_cuts[gc, j], piece_cuts[gc, j + 1]
-                vx, vy, vz, _, _ = _closest(start[0, gc, ps] + t0 * dax, start[1, gc, ps] + t0 * day, start[2, gc, ps] + t0 * daz,
-                                            (t1 - t0) * dax, (t1 - t0) * day, (t1 - t0) * daz, sbx, sby, sbz, dbx, dby, dbz)
-                pslack = _nmax(math.sqrt(vx * vx + vy * vy + vz * vz) - radii - safety - band, 0.0)
-                f = primary[p]
-                pr = (A[f, r, gc] + B[f, r, gc] * piece_reach[gc, j]) + (A[f, r, go] + B[f, r, go] * reach[go])
-                if platform[p]:
-                    pr = _nmin(pr, (A[1, r, gc] + B[1, r, gc] * piece_reach[gc, j]) + (A[1, r, go] + B[1, r, go] * reach[go]))
-                pr = _nmin(pr, tr)
-                piece_best = _nmin(piece_best, pslack / _nmax(pr, 1e-300))
-            best = _nmax(best, _nmin(ce, piece_best))
-        if best >= ce * (1.0 - 1e-9):
-            rate = X[primary[p], r, ga] + X[primary[p], r, gb]
+        f = primary[p]
+        have_pieces = False
+        if cut_first[p]:
+            gc, go = ga, gb
+        else:
+            gc, go = gb, ga
+        result = -np.inf
+        for j in range(nl - 1):
+            rate = _frame_rate(A[j], B[j], f, r, ga, gb, ra, rb)
             if platform[p]:
-                rate = _nmin(rate, X[1, r, ga] + X[1, r, gb])
-            if translates[p]:
-                rate = _nmin(rate, arm[p] * turn_x[r, leg[p]])
-            best = _nmax(best, _nmin(cx[r], slack / _nmax(rate, 1e-300)))
-        out[e] = best
+                rate = _nmin(rate, _frame_rate(A[j], B[j], 1, r, ga, gb, ra, rb))
+            tr = arm[p] * turn[j, r, leg[p]] if translates[p] else np.inf
+            rate = _nmin(rate, tr)
+            ce = C[j, r]
+            best = _nmin(ce, slack / _nmax(rate, 1e-300))
+            want = _nmin(need[e], ce) if has_need else ce
+            if has_segments and best < want and math.isfinite(lo) and cut_link3[p]:
+                if not have_pieces:
+                    radii = radius[gc] + radius[go]
+                    sbx, sby, sbz = start[0, go, ps], start[1, go, ps], start[2, go, ps]
+                    dbx, dby, dbz = direction[0, go, ps], direction[1, go, ps], direction[2, go, ps]
+                    dax, day, daz = direction[0, gc, ps], direction[1, gc, ps], direction[2, gc, ps]
+                    for k in range(npieces):
+                        t0, t1 = piece_cuts[gc, k], piece_cuts[gc, k + 1]
+                        vx, vy, vz, _, _ = _closest(start[0, gc, ps] + t0 * dax, start[1, gc, ps] + t0 * day, start[2, gc, ps] + t0 * daz,
+                                                    (t1 - t0) * dax, (t1 - t0) * day, (t1 - t0) * daz, sbx, sby, sbz, dbx, dby, dbz)
+                        pslack[k] = _nmax(math.sqrt(vx * vx + vy * vy + vz * vz) - radii - safety - band, 0.0)
+                    have_pieces = True
+                piece_best = np.inf
+                for k in range(npieces):
+                    pr = (A[j, f, r, gc] + B[j, f, r, gc] * piece_reach[gc, k]) + (A[j, f, r, go] + B[j, f, r, go] * reach[go])
+                    if platform[p]:
+                        pr = _nmin(pr, (A[j, 1, r, gc] + B[j, 1, r, gc] * piece_reach[gc, k]) + (A[j, 1, r, go] + B[j, 1, r, go] * reach[go]))
+                    pr = _nmin(pr, tr)
+                    piece_best = _nmin(piece_best, pslack[k] / _nmax(pr, 1e-300))
+                best = _nmax(best, _nmin(ce, piece_best))
+            if best >= ce * (1.0 - 1e-9):
+                x = j + 1
+                rate = (A[x, f, r, ga] + B[x, f, r, ga] * ra) + (A[x, f, r, gb] + B[x, f, r, gb] * rb)
+                if platform[p]:
+                    rate = _nmin(rate, (A[x, 1, r, ga] + B[x, 1, r, ga] * ra) + (A[x, 1, r, gb] + B[x, 1, r, gb] * rb))
+                if translates[p]:
+                    rate = _nmin(rate, arm[p] * turn[x, r, leg[p]])
+                best = _nmax(best, _nmin(C[x, r], slack / _nmax(rate, 1e-300)))
+            result = best if j == 0 else _nmax(result, best)
+        out[e] = result
+
+
+@jit
+def speed_parts(kind, leg, h_radius, vS, vp, om, w1, w2, w3, o2, o3, A, B):
+    """The speed tables of the march's pair proofs (``workspace.march.speed_tables`` with
+    ``pieces``, the same values): per rung l, frame (world 0, platform 1, leg 2), row r and
+    cylinder g, a point at distance x from its body's anchor moves at most at A + B x. ``kind``
+    (G,) index into ``speed_bounds.BODY_KINDS`` (link1, link2, link6, link3, link5, platform;
+    -1 fixed to the base), ``leg`` (G,) (-1: none); ``vS`` (M, 3), ``vp``, ``om`` (M,); the link
+    rates (L, M, 3); A, B (L, 3, M, G)."""
+    L, _, M, G = A.shape
+    inf = np.inf
+    for lv in range(L):
+        for r in range(M):
+            for g in range(G):
+                k = kind[g]
+                i = leg[g] if leg[g] >= 0 else 0
+                a0 = a1 = a2 = 0.0
+                b0 = b1 = b2 = 0.0
+                if k == 0:  # link1
+                    a1, a2 = inf, 0.0
+                    b0 = w1[lv, r, i]
+                elif k == 1:  # link2
+                    a1 = inf
+                    b0, b2 = o2[lv, r, i], w2[lv, r, i]
+                elif k == 2:  # link6
+                    a1 = inf
+                    b0, b2 = o3[lv, r, i], w3[lv, r, i]
+                elif k == 3:  # link3
+                    a0, a2 = vS[r, i], vS[r, i]
+                    b0, b1, b2 = o3[lv, r, i], o3[lv, r, i] + om[r], w3[lv, r, i]
+                elif k == 4:  # link5
+                    a0, a1, a2 = h_radius[i] * o3[lv, r, i], inf, h_radius[i] * w3[lv, r, i]
+                    b0, b2 = o2[lv, r, i], w2[lv, r, i]
+                elif k == 5:  # platform side
+                    a0, a2 = vp[r], inf
+                    b0 = om[r]
+                else:  # fixed to the base
+                    a1, a2 = inf, inf
+                A[lv, 0, r, g], A[lv, 1, r, g], A[lv, 2, r, g] = a0, a1, a2
+                B[lv, 0, r, g], B[lv, 1, r, g], B[lv, 2, r, g] = b0, b1, b2

@@ -119,7 +119,8 @@ def _kinematic_stretch(checker: FeasibilityChecker, res: FeasibilityResult, rate
 
 def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s: np.ndarray, step: float = 0.0,
                 psi: bool = False):
-    """Angular rate bounds (each (M, 3)) valid over a stretch s, (w1, w2, w3, o2, o3): the
+    """Angular rate bounds (each (M, 3); (L, M, 3) for stretches s (L, M)) valid over a stretch
+    s (M,), (w1, w2, w3, o2, o3): the
     five-bar plane's turn about e_i1 (w1), link i2's and link i3's turns in the plane (w2, w3),
     and the whole angular speeds of links i2 and i3 (o2, o3; links i5 and i6 turn as i2 and i3).
 
@@ -150,9 +151,10 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     half = vS * (0.5 * step)
     l2, l3 = checker.leg_lengths("l2", "l3")  # per leg (3,): the calibrated lengths where given
     l2l3 = 2 * l2 * l3
-    a_lb = np.maximum(np.maximum(legs.axis_distance - vS * s[:, None], lim.min_S_to_axis1 - half), 1e-300)
-    r1 = np.clip(legs.rho - vS * s[:, None], rho_lo - half, rho_hi + half)
-    r2 = np.clip(legs.rho + vS * s[:, None], rho_lo - half, rho_hi + half)
+    s = s[..., None]
+    a_lb = np.maximum(np.maximum(legs.axis_distance - vS * s, lim.min_S_to_axis1 - half), 1e-300)
+    r1 = np.clip(legs.rho - vS * s, rho_lo - half, rho_hi + half)
+    r2 = np.clip(legs.rho + vS * s, rho_lo - half, rho_hi + half)
     c1 = np.clip((l2**2 + l3**2 - r1**2) / l2l3, -1, 1)
     c2 = np.clip((l2**2 + l3**2 - r2**2) / l2l3, -1, 1)
     sin_lb = np.minimum(np.sqrt(1 - c1**2), np.sqrt(1 - c2**2))
@@ -160,7 +162,7 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     o2, o3 = np.maximum(w1, w2), np.maximum(w1, w3)
     if rates.u_S is not None and legs.normal is not None:
         u = rates.u_S[:, None, :]
-        grow = vS * s[:, None]
+        grow = vS * s
         p1 = np.minimum(w1, (np.abs((u * legs.normal).sum(-1)) + grow * w1) / a_lb)
         p3 = np.minimum(w3, (np.abs((u * legs.link2).sum(-1)) + grow * o2) / (l3 * sin_lb))
         p2 = np.minimum(w2, (np.abs((u * legs.link3).sum(-1)) + grow * o3) / (l2 * sin_lb))
@@ -173,7 +175,7 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
         u = rates.u_S[:, None, :]
         wdir = (l2[:, None] * legs.link2 + l3[:, None] * legs.link3) / np.maximum(legs.rho, 1e-300)[..., None]
         r_lb = np.maximum(r1, 1e-300)
-        rho_rate = np.minimum(vS, np.abs((u * wdir).sum(-1)) + np.sqrt((u * u).sum(-1)) * vS * s[:, None] / r_lb)
+        rho_rate = np.minimum(vS, np.abs((u * wdir).sum(-1)) + np.sqrt((u * u).sum(-1)) * vS * s / r_lb)
     dpsi = np.minimum(w2 + w3, r2 * rho_rate / (l2 * l3 * sin_lb))
     return w1, w2, w3, o2, o3, dpsi
 
@@ -368,19 +370,20 @@ def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: Feasibi
     :func:`sixplusthree.model.capsules.pair_clearance_entries`; False: this numpy route, the
     reference (tested equal)."""
     s1 = _kinematic_stretch(checker, res, rates)
-    rung = _rung_compiled if (capsules.HAVE_NUMBA if compiled is None else compiled) else _rung_numpy
+    need = None if need_rows is None else need_rows[rows]
+    if capsules.HAVE_NUMBA if compiled is None else compiled:
+        return _ladder_compiled(checker, frames, res, rates, rows, cols, dist, pos, need, s1, step)
     ws = [_link_rates(checker, res, rates, s1 * f, step, psi=True) for f in PROOF_LEVELS]
     parts = [speed_tables(checker, rates, *w[:5], pieces=True) for w in ws]
-    need = None if need_rows is None else need_rows[rows]
     best = None
     for j in range(len(PROOF_LEVELS) - 1):
-        got = rung(checker, frames, rates, rows, cols, dist, pos, need, s1 * PROOF_LEVELS[j], s1 * PROOF_LEVELS[j + 1], ws[j], ws[j + 1],
-                   parts[j], parts[j + 1])
+        got = _rung_numpy(checker, frames, rows, cols, dist, pos, need, s1 * PROOF_LEVELS[j], s1 * PROOF_LEVELS[j + 1], ws[j], ws[j + 1],
+                          parts[j], parts[j + 1])
         best = got if best is None else np.maximum(best, got)
     return best
 
 
-def _rung_numpy(checker, frames: PairFrames, rates, rows, cols, dist, pos, need, c_row, cx_row, w, wx, parts, parts_x) -> np.ndarray:
+def _rung_numpy(checker, frames: PairFrames, rows, cols, dist, pos, need, c_row, cx_row, w, wx, parts, parts_x) -> np.ndarray:
     """One rung of :func:`pair_clearance` in numpy: stretch c (pieces where short), then cx."""
     reach = checker_anchors(checker).reach
     lower, exact = dist.lower[pos, cols], dist.exact[pos, cols]
@@ -403,20 +406,27 @@ def _rung_numpy(checker, frames: PairFrames, rates, rows, cols, dist, pos, need,
     return best
 
 
-def _rung_compiled(checker, frames: PairFrames, rates, rows, cols, dist, pos, need, c, cx, w, wx, parts, parts_x) -> np.ndarray:
-    """:func:`_rung_numpy` with its per-entry part compiled: the speed tables per row in numpy,
-    every entry in one kernel call."""
+def _ladder_compiled(checker, frames: PairFrames, res, rates, rows, cols, dist, pos, need, s1, step) -> np.ndarray:
+    """:func:`pair_clearance` compiled: the link rates of every rung in one numpy pass (stretches
+    (L, M)), the speed tables of :func:`speed_tables` in :func:`.capsules.speed_parts`, every
+    entry and rung in :func:`.capsules.pair_clearance_entries` (the same values as the numpy
+    route, tested)."""
     an = checker_anchors(checker)
-    A, B = parts
-    X = parts_x[0] + parts_x[1] * an.reach
+    C = np.stack([s1 * f for f in PROOF_LEVELS])
+    w = [np.ascontiguousarray(x) for x in _link_rates(checker, res, rates, C, step, psi=True)]
+    L, M, _ = w[0].shape
+    G = an.kind.size
+    A, B = np.empty((L, 3, M, G)), np.empty((L, 3, M, G))
+    capsules.speed_parts(an.kind, an.leg, an.h_radius, np.ascontiguousarray(np.maximum(rates.v_S, 1e-12)), np.ascontiguousarray(rates.v_p, dtype=float),
+                         np.ascontiguousarray(rates.omega, dtype=float), *w[:5], A, B)
+    turn = w[5]
     seg = dist.start is not None
     empty = np.zeros((3, 1, 1))
     out = np.empty(rows.size)
     capsules.pair_clearance_entries(
-        rows, cols, pos, dist.lower, dist.exact, c, cx, need if need is not None else np.zeros(0), need is not None,
-        np.ascontiguousarray(A), np.ascontiguousarray(B), np.ascontiguousarray(X), frames.first, frames.second, frames.primary,
-        frames.platform, frames.cut_first, frames.cut_link3, frames.translates, frames.arm, frames.leg,
-        np.ascontiguousarray(w[5]), np.ascontiguousarray(wx[5]), an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
+        rows, cols, pos, dist.lower, dist.exact, C, need if need is not None else np.zeros(0), need is not None, A, B,
+        frames.first, frames.second, frames.primary, frames.platform, frames.cut_first, frames.cut_link3, frames.translates, frames.arm,
+        frames.leg, turn, an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
         dist.start if seg else empty, dist.direction if seg else empty, seg, float(checker.limits.safety_distance), float(GJK_BAND), out)
     return out
 
