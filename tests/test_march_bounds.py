@@ -97,36 +97,44 @@ def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, che
 
     cap0, pd0 = _capsules(checker, d0), piece_distances(d0)
     worst, worst_piece, worst_translation, checked = 0.0, 0.0, 0.0, 0  # largest closing distance / its bound
+    alive = np.ones(ok.size, dtype=bool)
     for j in range(1, SAMPLES + 1):
         s = c * j / SAMPLES
         full = np.zeros(n)
         full[ok] = s
         res = _distances(checker, *pose(full))
-        # the rate bounds need the limits of the kinematic stretch s1 along the path (they hold
-        # there by construction), not the spherical range or collisions
-        assert not np.isin(res.failed[ok], ("ik", "platform_z", "type_I", "s2_s7_angle")).any()
-        keep = np.arange(ok.size)
+        # the rate bounds need the limits of the kinematic stretch s1 along the path: they hold
+        # there by construction (not the spherical range or collisions); beyond s1 (the longest
+        # rung) the march uses them only at grid points reached through feasible ones, so a ray
+        # is followed while they hold
+        kin_fail = np.isin(res.failed[ok], ("ik", "platform_z", "type_I", "s2_s7_angle"))
+        if fraction <= 1.0:
+            assert not kin_fail.any()
+        alive &= ~kin_fail
         dj = res.distances.rows(ok)
         d = _capsules(checker, dj)
         # closing speed over the bound (1e-12 m: rounding of the distance at rest)
-        bound = rate[keep] * s[keep, None]
-        assert np.all(cap0[keep] - d <= bound + 1e-12)
-        moving = bound > 1e-6
-        worst = max(worst, float(((cap0[keep] - d)[moving] / bound[moving]).max()))
+        bound = rate * s[:, None]
+        assert np.all((cap0 - d <= bound + 1e-12)[alive])
+        moving = (bound > 1e-6) & alive[:, None]
+        worst = max(worst, float(((cap0 - d)[moving] / bound[moving]).max(initial=0.0)))
         # the parallelogram sides alone: their distance follows the translation bound
         tb = translating[:, frames.translates] * s[:, None]
         closing = (cap0 - d)[:, frames.translates]
-        assert np.all(np.abs(closing) <= tb + 1e-12)
-        worst_translation = max(worst_translation, float((np.abs(closing)[tb > 1e-6] / tb[tb > 1e-6]).max(initial=0.0)))
+        assert np.all((np.abs(closing) <= tb + 1e-12)[alive])
+        sel = (tb > 1e-6) & alive[:, None]
+        worst_translation = max(worst_translation, float((np.abs(closing)[sel] / tb[sel]).max(initial=0.0)))
         pd = piece_distances(dj)
         bound = piece_rate * s[prow]
-        assert np.all(pd0 - pd <= bound + 1e-12)
-        moving = bound > 1e-6
-        worst_piece = max(worst_piece, float(((pd0 - pd)[moving] / bound[moving]).max()))
-        checked += keep.size
-    assert checked == ok.size * SAMPLES
+        assert np.all((pd0 - pd <= bound + 1e-12)[:, alive[prow]])
+        moving = (bound > 1e-6) & alive[prow][None, :]
+        worst_piece = max(worst_piece, float(((pd0 - pd)[moving] / bound[moving]).max(initial=0.0)))
+        checked += int(alive.sum())
+    assert checked == ok.size * SAMPLES if fraction <= 1.0 else checked > 0.3 * ok.size * SAMPLES
     # no pair or piece closed faster than its bound (asserted above); nor are the bounds vacuous
-    assert worst > 0.05 and worst_piece > 0.05 and worst_translation > 0.05, (worst, worst_piece, worst_translation)
+    # (the longest rung's rates are looser by construction: over 4 s1 the leg angles' ranges widen)
+    floor = 0.05 if fraction <= 1.0 else 0.01
+    assert worst > floor and worst_piece > floor and worst_translation > floor, (worst, worst_piece, worst_translation)
 
 
 @pytest.mark.skipif(not M.capsules.HAVE_NUMBA, reason="numba not installed: the numpy route is the only one")
@@ -134,8 +142,9 @@ def test_pair_distances_change_no_faster_than_their_rate_bounds(robot_paper, che
 def test_compiled_pair_proofs_equal_the_numpy_ones_and_keep_the_rays(robot_paper, monkeypatch, kind):
     """The compiled per-entry pair proofs (``capsules.pair_clearance_entries``) equal the numpy
     route of :func:`~sixplusthree.workspace.march.pair_clearance` on every entry of a coarse
-    study (to 1e-12 relative), and the study marched with the numpy proofs gives the same rays
-    (last step, stopping limit, colliding pairs) as with the compiled ones."""
+    study (to 1e-12 relative), so does the compiled kinematic bound of ``safe_distance``, and the
+    study marched with the numpy routes gives the same rays (last step, stopping limit, colliding
+    pairs) as with the compiled ones."""
     from sixplusthree.workspace.orientational import OrientationalOptions
     from sixplusthree.workspace.orientational import compute as orientational
     from sixplusthree.workspace.translational import TranslationalOptions
@@ -158,8 +167,17 @@ def test_compiled_pair_proofs_equal_the_numpy_ones_and_keep_the_rays(robot_paper
         return ref
 
     monkeypatch.setattr(M, "pair_clearance", numpy_checked)
+    original_safe = M.safe_distance
+
+    def safe_checked(*args, **kw):
+        ref = original_safe(*args, **kw, compiled=False)
+        np.testing.assert_allclose(original_safe(*args, **kw, compiled=True), ref, rtol=1e-12, atol=0)
+        seen["safe"] = seen.get("safe", 0) + ref.size
+        return ref
+
+    monkeypatch.setattr(M, "safe_distance", safe_checked)
     ref = study()
-    assert seen["entries"] > 10_000
+    assert seen["entries"] > 10_000 and seen["safe"] > 1_000
     assert np.array_equal(fast.last, ref.last) and list(fast.stopped_by.ravel()) == list(ref.stopped_by.ravel())
     assert fast.pairs == ref.pairs
     assert "collision" in set(ref.stopped_by.ravel())

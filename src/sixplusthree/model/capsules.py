@@ -41,7 +41,7 @@ else:  # pragma: no cover - exercised where numba is absent
     _inline = jit
 
 __all__ = ["HAVE_NUMBA", "tree_segments", "pair_bounds_dense", "pair_bounds_entries", "scatter_entries", "leg_quantities",
-           "pair_clearance_entries", "speed_parts"]
+           "pair_clearance_entries", "speed_parts", "kinematic_bound"]
 
 
 @_inline
@@ -395,7 +395,8 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, C, need, has_need, A, 
     ``need`` (or C[j]), and the longer stretch C[j + 1] (tables A[j + 1] + B[j + 1] reach, whole
     cylinders) where the whole stretch C[j] is proven; the pairs that ``translates`` (opposite
     sides of a parallelogram) also at most ``arm`` x the leg's five-bar angle rate ``turn[j]``
-    (L, M, 3). The pieces' slacks are computed once per entry."""
+    (L, M, 3). The pieces' slacks are computed once per entry; the whole pair's bound over
+    C[j + 1] is the next rung's, computed once."""
     npieces = piece_reach.shape[1]
     nl = C.shape[0]
     pslack = np.empty(npieces)
@@ -413,7 +414,10 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, C, need, has_need, A, 
         else:
             gc, go = gb, ga
         result = -np.inf
-        for j in range(nl - 1):
+        # the rates grow with the stretch, so once a rung is not proven over all of its stretch
+        # (its pieces tried where they apply) the longer ones prove less: the ladder stops there
+        # (the numpy route evaluates them all)
+        for j in range(nl):
             rate = _frame_rate(A[j], B[j], f, r, ga, gb, ra, rb)
             if platform[p]:
                 rate = _nmin(rate, _frame_rate(A[j], B[j], 1, r, ga, gb, ra, rb))
@@ -422,7 +426,8 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, C, need, has_need, A, 
             ce = C[j, r]
             best = _nmin(ce, slack / _nmax(rate, 1e-300))
             want = _nmin(need[e], ce) if has_need else ce
-            if has_segments and best < want and math.isfinite(lo) and cut_link3[p]:
+            cuttable = j < nl - 1 and has_segments and math.isfinite(lo) and cut_link3[p]
+            if cuttable and best < want:
                 if not have_pieces:
                     radii = radius[gc] + radius[go]
                     sbx, sby, sbz = start[0, go, ps], start[1, go, ps], start[2, go, ps]
@@ -442,15 +447,9 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, C, need, has_need, A, 
                     pr = _nmin(pr, tr)
                     piece_best = _nmin(piece_best, pslack[k] / _nmax(pr, 1e-300))
                 best = _nmax(best, _nmin(ce, piece_best))
-            if best >= ce * (1.0 - 1e-9):
-                x = j + 1
-                rate = (A[x, f, r, ga] + B[x, f, r, ga] * ra) + (A[x, f, r, gb] + B[x, f, r, gb] * rb)
-                if platform[p]:
-                    rate = _nmin(rate, (A[x, 1, r, ga] + B[x, 1, r, ga] * ra) + (A[x, 1, r, gb] + B[x, 1, r, gb] * rb))
-                if translates[p]:
-                    rate = _nmin(rate, arm[p] * turn[x, r, leg[p]])
-                best = _nmax(best, _nmin(C[x, r], slack / _nmax(rate, 1e-300)))
             result = best if j == 0 else _nmax(result, best)
+            if not best >= ce * (1.0 - 1e-9) and not (cuttable and best >= want):
+                break
         out[e] = result
 
 
@@ -493,3 +492,43 @@ def speed_parts(kind, leg, h_radius, vS, vp, om, w1, w2, w3, o2, o3, A, B):
                     a1, a2 = inf, inf
                 A[lv, 0, r, g], A[lv, 1, r, g], A[lv, 2, r, g] = a0, a1, a2
                 B[lv, 0, r, g], B[lv, 1, r, g], B[lv, 2, r, g] = b0, b1, b2
+
+
+@jit
+def kinematic_bound(s, s1, vS, a, rho, spherical, normal, link2, link3, uS, has_u, omega, l2, l3, amin, rho_lo, rho_hi,
+                    sph_range, out):
+    """out[r] = min(s1[r], the stretch over which the spherical joints stay in range when the
+    rate bounds hold over s[r]) per row r: ``workspace.march.safe_distance``'s B(s), the link i3
+    rate o3 of ``workspace.march._link_rates`` (no grid step; with S_i's velocity ``uS`` where
+    ``has_u``) per leg, the same formulas and order. Arrays per row (M,) or (M, 3) (legs) or
+    (M, 3, 3) (leg unit vectors); the lengths and limits per leg (3,); m, rad."""
+    M = s.shape[0]
+    for r in range(M):
+        best = np.inf
+        for i in range(3):
+            v = vS[r, i]
+            sr = s[r]
+            a_lb = _nmax(_nmax(a[r, i] - v * sr, amin[i]), 1e-300)
+            r1 = _nmin(_nmax(rho[r, i] - v * sr, rho_lo[i]), rho_hi[i])
+            r2 = _nmin(_nmax(rho[r, i] + v * sr, rho_lo[i]), rho_hi[i])
+            l2i, l3i = l2[i], l3[i]
+            l2l3 = 2 * l2i * l3i
+            c1 = _nmin(_nmax((l2i**2 + l3i**2 - r1**2) / l2l3, -1.0), 1.0)
+            c2 = _nmin(_nmax((l2i**2 + l3i**2 - r2**2) / l2l3, -1.0), 1.0)
+            sin_lb = _nmin(math.sqrt(1 - c1**2), math.sqrt(1 - c2**2))
+            w1 = v / a_lb
+            w2 = v / (l2i * sin_lb) if sin_lb > 0.0 else np.inf
+            w3 = v / (l3i * sin_lb) if sin_lb > 0.0 else np.inf
+            o2 = _nmax(w1, w2)
+            o3 = _nmax(w1, w3)
+            if has_u:
+                ux, uy, uz = uS[r, 0], uS[r, 1], uS[r, 2]
+                grow = v * sr
+                un = abs(ux * normal[r, i, 0] + uy * normal[r, i, 1] + uz * normal[r, i, 2])
+                ud2 = abs(ux * link2[r, i, 0] + uy * link2[r, i, 1] + uz * link2[r, i, 2])
+                p1 = _nmin(w1, (un + grow * w1) / a_lb)
+                p3 = _nmin(w3, (ud2 + grow * o2) / (l3i * sin_lb)) if sin_lb > 0.0 else w3
+                o3 = _nmin(o3, math.hypot(p1, p3))
+            b = (sph_range[i] - spherical[r, i]) / (o3 + omega[r])
+            best = _nmin(best, b) if i > 0 else b
+        out[r] = _nmin(s1[r], best)

@@ -62,7 +62,7 @@ COOLDOWN = 4
 #: c_j the whole cylinders over c_(j+1) (``pair_clearance``); the best proof of the ladder
 #: counts. Chosen on slabs of the paper-resolution translational workspace (fewest evaluations
 #: x cost: (0.25, 1) 44,064 poses on five layers, (0.25, 0.5, 1) 37,566, one more rung 37,092)
-PROOF_LEVELS = (0.25, 0.5, 1.0)
+PROOF_LEVELS = (0.25, 0.5, 1.0, 4.0)
 #: rays marched together by one worker: their (rays x pairs) arrays stay small enough for the
 #: CPU caches (2000 rays: 8 % faster than 4000 at paper resolution, 360-ray layers and torsions)
 RAYS_PER_CHUNK = 2000
@@ -139,7 +139,12 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     (every point of the path is within half a step of such a grid point). ``step`` = 0: the
     stretch must not exceed s1.
 
-    ``psi``: also (M, 3) a bound of the rate of each five-bar angle psi_i (appended): from
+    ``psi`` (the pair proofs): with ``rates.u_S``, first the ranges of rho_i and a_i over the
+    stretch from their rates along u (rho' = u . w, w the unit vector F_i -> S_i; a' = u . r,
+    r the unit vector from the axis e_i1 to S_i; each turns at most at v_S over its length's
+    lower bound, so |rho(s) - rho(0)| <= |u . w(0)| s + |u| v_S s^2 / (2 rho_lb), the same for
+    a), narrower than +- v_S s where u runs across them; and (M, 3) a bound of the rate of each
+    five-bar angle psi_i (appended): from
     rho^2 = l2^2 + l3^2 - 2 l2 l3 cos(psi), |psi'| = rho |rho'| / (l2 l3 sin psi), with rho at
     most its upper clip, |rho'| <= v_S, and never more than w2 + w3; with ``rates.u_S``, rho' =
     u . w (w the unit vector F_i -> S_i, which turns at most at v_S / rho), so |rho'| <=
@@ -155,10 +160,28 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     a_lb = np.maximum(np.maximum(legs.axis_distance - vS * s, lim.min_S_to_axis1 - half), 1e-300)
     r1 = np.clip(legs.rho - vS * s, rho_lo - half, rho_hi + half)
     r2 = np.clip(legs.rho + vS * s, rho_lo - half, rho_hi + half)
+    directional = psi and rates.u_S is not None and legs.link2 is not None
+    if directional:
+        # rho' = u . w and a' = u . r (w: unit F_i -> S_i, r: unit from the axis e_i1 to S_i, in
+        # the plane), each unit vector turning at most at v_S / (its length's lower bound), so
+        # |rho(s) - rho(0)| <= |u . w(0)| s + |u| v_S s^2 / (2 rho_lb), the same for a
+        u = rates.u_S[:, None, :]
+        un = np.sqrt((rates.u_S * rates.u_S).sum(-1))[:, None]
+        wvec = l2[:, None] * legs.link2 + l3[:, None] * legs.link3  # S_i - F_i
+        e1 = np.asarray(checker.geometry.e1, dtype=float)
+        rvec = wvec - (wvec * e1).sum(-1)[..., None] * e1
+        wdir = wvec / np.maximum(legs.rho, 1e-300)[..., None]
+        rdir = rvec / np.maximum(legs.axis_distance, 1e-300)[..., None]
+        drho = np.minimum(vS * s, np.abs((u * wdir).sum(-1)) * s + un * vS * s * s / (2.0 * np.maximum(r1, 1e-300)))
+        da = np.minimum(vS * s, np.abs((u * rdir).sum(-1)) * s + un * vS * s * s / (2.0 * a_lb))
+        a_lb = np.maximum(np.maximum(legs.axis_distance - da, lim.min_S_to_axis1 - half), 1e-300)
+        r1 = np.clip(legs.rho - drho, rho_lo - half, rho_hi + half)
+        r2 = np.clip(legs.rho + drho, rho_lo - half, rho_hi + half)
     c1 = np.clip((l2**2 + l3**2 - r1**2) / l2l3, -1, 1)
     c2 = np.clip((l2**2 + l3**2 - r2**2) / l2l3, -1, 1)
     sin_lb = np.minimum(np.sqrt(1 - c1**2), np.sqrt(1 - c2**2))
-    w1, w2, w3 = vS / a_lb, vS / (l2 * sin_lb), vS / (l3 * sin_lb)
+    with np.errstate(divide="ignore"):  # a stretched or folded leg: no bound (inf)
+        w1, w2, w3 = vS / a_lb, vS / (l2 * sin_lb), vS / (l3 * sin_lb)
     o2, o3 = np.maximum(w1, w2), np.maximum(w1, w3)
     if rates.u_S is not None and legs.normal is not None:
         u = rates.u_S[:, None, :]
@@ -171,12 +194,9 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     if not psi:
         return w1, w2, w3, o2, o3
     rho_rate = vS
-    if rates.u_S is not None and legs.link2 is not None:
-        u = rates.u_S[:, None, :]
-        wdir = (l2[:, None] * legs.link2 + l3[:, None] * legs.link3) / np.maximum(legs.rho, 1e-300)[..., None]
-        r_lb = np.maximum(r1, 1e-300)
-        rho_rate = np.minimum(vS, np.abs((u * wdir).sum(-1)) + np.sqrt((u * u).sum(-1)) * vS * s / r_lb)
-    dpsi = np.minimum(w2 + w3, r2 * rho_rate / (l2 * l3 * sin_lb))
+    if directional:
+        rho_rate = np.minimum(vS, np.abs((u * wdir).sum(-1)) + un * vS * s / np.maximum(r1, 1e-300))
+    dpsi = np.minimum(w2 + w3, r2 * rho_rate / np.maximum(l2 * l3 * sin_lb, 1e-300))  # 0 / 0 would be NaN
     return w1, w2, w3, o2, o3, dpsi
 
 
@@ -302,7 +322,8 @@ def _translation_rates(frames: PairFrames, turn: np.ndarray, rows: np.ndarray, c
     H_i (E_i) turns about F_i at the rate of psi in that side's frame, so every point of it moves
     at arm x |psi'| relative to the other side, with |psi'| <= ``turn`` (M, 3) of the leg."""
     t = frames.translates[cols]
-    return np.where(t, frames.arm[cols] * turn[rows, frames.leg[cols]], np.inf)
+    with np.errstate(invalid="ignore"):  # arm 0 x turn inf where t is False
+        return np.where(t, frames.arm[cols] * turn[rows, frames.leg[cols]], np.inf)
 
 
 def _piece_rates(frames: PairFrames, checker: FeasibilityChecker, parts, rows: np.ndarray, cols: np.ndarray,
@@ -432,12 +453,14 @@ def _ladder_compiled(checker, frames: PairFrames, res, rates, rows, cols, dist, 
 
 
 def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, step: float = 0.0,
-                  fraction: float = 1.0) -> np.ndarray:
+                  fraction: float = 1.0, compiled: bool | None = None) -> np.ndarray:
     """(M,) distance along the ray (units of s) over which no kinematic limit can fail, from
     feasible poses' margins and the rate bounds (module docstring); 0 where nothing can be
     proven; never more than ``fraction`` x the kinematic stretch s1 (the caller has no use for
     more), found to within ``step`` (the grid step). Collision pairs are proven one by one
-    (:class:`_PairProofs`)."""
+    (:class:`_PairProofs`). ``compiled`` (default: where numba is installed): each evaluation
+    of the bound in :func:`sixplusthree.model.capsules.kinematic_bound` (the same formulas as
+    :func:`_link_rates`; False: numpy, the reference, tested equal)."""
     legs = res.legs
     lim = checker.limits
     s1 = _kinematic_stretch(checker, res, rates) * min(fraction, 1.0)
@@ -452,6 +475,8 @@ def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: Ra
     # decreases with s, so every s <= B(s) is valid and the largest is its fixed point s*; with
     # t >= s*, B(t) <= s* is valid and B(B(t)) >= s*: bisect between the two
     B = lambda x: np.minimum(s1, bound(x))  # noqa: E731
+    if capsules.HAVE_NUMBA if compiled is None else compiled:
+        B = _compiled_bound(checker, res, rates, s1)
     lo = B(B(np.zeros_like(s1)))
     hi = np.maximum(B(lo), lo)
     for _ in range(SAFE_BISECTIONS):
@@ -461,6 +486,29 @@ def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: Ra
         good = B(mid) >= mid
         lo, hi = np.where(good, mid, lo), np.where(good, hi, mid)
     return np.maximum(lo, 0.0)
+
+
+def _compiled_bound(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s1: np.ndarray):
+    """B(s) of :func:`safe_distance` through :func:`.capsules.kinematic_bound`."""
+    legs = res.legs
+    lim = checker.limits
+    rho_lo, rho_hi = checker.rho_limits
+    l2, l3 = (np.ascontiguousarray(x, dtype=float) for x in checker.leg_lengths("l2", "l3"))
+    has_u = rates.u_S is not None and legs.normal is not None
+    M = s1.shape[0]
+    dummy = np.zeros((M, 3, 3))
+    c = np.ascontiguousarray
+    args = (c(s1, dtype=float), c(np.maximum(rates.v_S, 1e-12)), c(legs.axis_distance), c(legs.rho), c(legs.spherical),
+            c(legs.normal) if has_u else dummy, c(legs.link2) if has_u else dummy, c(legs.link3) if has_u else dummy,
+            c(rates.u_S, dtype=float) if has_u else np.zeros((M, 3)), has_u, c(rates.omega, dtype=float), l2, l3,
+            *(c(np.broadcast_to(np.asarray(x, dtype=float), (3,))) for x in (lim.min_S_to_axis1, rho_lo, rho_hi, lim.spherical_range)))
+
+    def B(x):
+        out = np.empty(M)
+        capsules.kinematic_bound(c(x, dtype=float), *args, out)
+        return out
+
+    return B
 
 
 def evaluate(checker: FeasibilityChecker, p: np.ndarray, Q: np.ndarray, beta: np.ndarray) -> FeasibilityResult:
