@@ -21,7 +21,8 @@ In one run, on the same random tree configurations (medians over ``--repeat`` ru
   workspaces on ``--jobs`` processes (goals 120 s and 60 s); ``coarse``: at 5 mm / 5 deg;
   ``--baseline REV`` (a git revision, e.g. ``f6d5241``, before the per-pair proofs of the march)
   times the same studies with that revision's library in a subprocess, in the same run, and
-  checks that both give the same rays (last step, stopping limit, colliding pairs).
+  checks that both give the same rays (last step, stopping limit, colliding pairs); each
+  study's time with collisions over its kinematic-only time (goal <= 2), for both libraries.
 
 The machine load (os.getloadavg) is printed before and after: other jobs share the cores.
 """
@@ -271,6 +272,12 @@ def main() -> None:
                 out[f"baseline_{key}"] = base[key]
                 if key.endswith("_wall_s"):
                     out[key.replace("_wall_s", "_speedup")] = base[key] / v
+        # the speed goal: each study with collisions at most 2x its kinematic-only time, same run
+        for name in ("translational", "orientational"):
+            for pre in ("", "baseline_"):
+                if f"{pre}{name}_collisions_wall_s" in out:
+                    out[f"{pre}{name}_ratio_collisions_over_kinematic_only"] = (out[f"{pre}{name}_collisions_wall_s"]
+                                                                               / out[f"{pre}{name}_no_collisions_wall_s"])
     out["load_after"] = os.getloadavg()
     print(json.dumps(out, indent=2))
     if args.json:

@@ -181,3 +181,27 @@ def test_compiled_pair_proofs_equal_the_numpy_ones_and_keep_the_rays(robot_paper
     assert np.array_equal(fast.last, ref.last) and list(fast.stopped_by.ravel()) == list(ref.stopped_by.ravel())
     assert fast.pairs == ref.pairs
     assert "collision" in set(ref.stopped_by.ravel())
+
+
+@pytest.mark.parametrize("kind", ["translational", "orientational"])
+def test_static_ball_proofs_hold_along_the_rays(robot_paper, checker, kind):
+    """Pairs proven clear by the anchor balls alone (``static_clearance``: fixed balls apart, or
+    a fixed ball and the platform's while its centre keeps away along the ray) have capsule
+    distances above the safety distance at every sampled grid point of their proof, whatever
+    the other limits do there (the balls hold for any joint angles)."""
+    n, n_steps = 200, 400
+    pose, rates, step = _rays(kind, robot_paper, n, seed=5)
+    clear = M.static_clearance(checker, pose(np.zeros(n))[0], rates, n_steps, step)
+    proven_always = np.all(clear > n_steps, axis=0)
+    assert proven_always.sum() >= 10, "no pair of fixed balls proven apart"
+    margin = checker.limits.safety_distance + M.GJK_BAND
+    partial = (clear >= 0) & (clear <= n_steps)
+    assert kind == "orientational" or partial.sum() > 100, "no proof that ends along a ray"
+    checked, closest = 0, np.inf
+    for k in range(0, n_steps + 1, 8):
+        d = _capsules(checker, _distances(checker, *pose(np.full(n, k * step))).distances)  # (n, P)
+        inside = clear >= k
+        assert np.all(d[inside] > margin), k
+        checked += int(inside.sum())
+        closest = min(closest, float(d[inside & ~proven_always[None, :]].min(initial=np.inf)))
+    assert checked > 1000 and closest < (0.1 if kind == "translational" else 0.5), (checked, closest)

@@ -54,7 +54,7 @@ import numpy as np
 from ..model import capsules
 from ..model.collision import GJK_BAND, segment_distance_T
 from ..model.feasibility import FeasibilityChecker, FeasibilityResult
-from .speed_bounds import BODY_KINDS, N_PIECES, checker_anchors
+from .speed_bounds import BODY_KINDS, N_PIECES, checker_anchors, checker_balls
 
 COOLDOWN = 4
 #: pair proofs: a ladder of stretches c_j = PROOF_LEVELS[j] x s1 (s1 the kinematic stretch):
@@ -63,6 +63,11 @@ COOLDOWN = 4
 #: counts. Chosen on slabs of the paper-resolution translational workspace (fewest evaluations
 #: x cost: (0.25, 1) 44,064 poses on five layers, (0.25, 0.5, 1) 37,566, one more rung 37,092)
 PROOF_LEVELS = (0.25, 0.5, 1.0, 4.0)
+#: the jump a step's renewals aim at, as a fraction of s1: a longer one saves poses but renews
+#: more pairs per pose (five paper-resolution layers: 0.25 47,043 poses and 1.59 M pair
+#: evaluations, 0.5 36,327 and 1.89 M, 1.0 32,619 and 2.11 M; seven torsions x 360 azimuths:
+#: 44,902 / 1.30 M, 43,494 / 1.78 M, 43,494 / 2.09 M)
+JUMP_FRACTION = 0.5
 #: rays marched together by one worker: their (rays x pairs) arrays stay small enough for the
 #: CPU caches (2000 rays: 8 % faster than 4000 at paper resolution, 360-ray layers and torsions)
 RAYS_PER_CHUNK = 2000
@@ -511,6 +516,46 @@ def _compiled_bound(checker: FeasibilityChecker, res: FeasibilityResult, rates: 
     return B
 
 
+def static_clearance(checker: FeasibilityChecker, p0: np.ndarray, rates: RayRates, n_steps: int, step: float) -> np.ndarray:
+    """(R, P) int: per ray (platform centre p0 (R, 3) m at grid index 0) and pair, the last grid
+    index up to which the pair is clear by the balls of :class:`~.speed_bounds.AnchorBalls`
+    alone (-1: none): two balls fixed in the world farther apart than the safety distance (and
+    two GJK bands) prove it for every pose; a fixed ball and a platform-side one while the
+    platform centre keeps that far from it, which it does along the ray up to where the line
+    p0 + s u enters the widened ball (``rates.u_S`` = u, the platform's velocity on a
+    translation), or over (|p0 - c| - D) / v_p."""
+    balls = checker_balls(checker)
+    cyl = checker.collisions.cyl
+    a, b = cyl.first, cyl.second
+    R = p0.shape[0]
+    out = np.full((R, cyl.n_pairs), -1, dtype=np.int64)
+    margin = checker.limits.safety_distance + 2.0 * GJK_BAND
+    ff = balls.fixed[a] & balls.fixed[b]
+    gap = np.linalg.norm(balls.centre[a] - balls.centre[b], axis=-1) - balls.radius[a] - balls.radius[b]
+    out[:, ff & (gap > margin)] = n_steps + 1
+    fp = np.nonzero((balls.fixed[a] & balls.platform[b]) | (balls.platform[a] & balls.fixed[b]))[0]
+    if fp.size:
+        c = np.where(balls.fixed[a[fp]][:, None], balls.centre[a[fp]], balls.centre[b[fp]])  # (E, 3)
+        D = balls.radius[a[fp]] + balls.radius[b[fp]] + margin  # (E,)
+        w = p0[:, None, :] - c[None]  # (R, E, 3)
+        c2 = (w * w).sum(-1) - D**2
+        if rates.u_S is not None:
+            u = rates.u_S[:, None, :]
+            a2 = np.broadcast_to((u * u).sum(-1), c2.shape)
+            b2 = 2.0 * (w * u).sum(-1)
+            disc = b2 * b2 - 4.0 * a2 * c2
+            with np.errstate(invalid="ignore", divide="ignore"):
+                enter = (-b2 - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a2)  # the line enters the ball
+            L = np.where((disc < 0.0) | (b2 >= 0.0) | (a2 <= 0.0), np.inf, enter)
+        else:
+            vp = rates.v_p[:, None]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                L = np.where(vp > 0, (np.sqrt(np.maximum(c2 + D**2, 0.0)) - D) / vp, np.inf)
+        L = np.where(c2 > 0.0, L * (1.0 - 1e-9), 0.0)
+        out[:, fp] = np.where(L > 0, _steps(np.minimum(L, (n_steps + 1) * step), step, n_steps + 1), -1)
+    return out
+
+
 def evaluate(checker: FeasibilityChecker, p: np.ndarray, Q: np.ndarray, beta: np.ndarray) -> FeasibilityResult:
     """Feasibility of poses with collisions evaluated at every kinematically feasible pose."""
     return checker.check_poses(p, Q, beta)
@@ -556,6 +601,8 @@ def march(
     cooldown = np.zeros(n_rays, dtype=int)
     proofs = _PairProofs.start(checker, n_rays, n_steps, step) if (
         refine and rates is not None and evaluate_fn is None and checker.parallelogram and not checker.ignore_collisions) else None
+    if proofs is not None:
+        proofs.clear[:] = static_clearance(checker, pose(rays, k)[0], rates, n_steps, step)
     evals = 0
     anomalies = 0
     active = rays
@@ -627,12 +674,12 @@ class _PairProofs:
     def renewals(self, kin: FeasibilityResult, rays: np.ndarray, k: np.ndarray, rates: RayRates, stage: dict) -> np.ndarray:
         """The pairs to evaluate at grid index k of ``rays`` given the result of the kinematic
         limits there (the mask for ``check_poses(pairs=...)``): those whose proofs end before
-        the jump J the kinematic margins allow (:func:`safe_distance`). Stores J and the mask
-        in ``stage``."""
+        the jump J the kinematic margins allow (:func:`safe_distance`), J capped at
+        JUMP_FRACTION x s1. Stores J and the mask in ``stage``."""
         J = np.zeros(rays.size, dtype=np.int64)
         if np.any(kin.ok):
             sub, r_ok = _subset(kin, kin.ok), rates.take(np.nonzero(kin.ok)[0])
-            J[kin.ok] = _steps(safe_distance(self.checker, sub, r_ok, self.step), self.step, self.n_steps)
+            J[kin.ok] = _steps(safe_distance(self.checker, sub, r_ok, self.step, JUMP_FRACTION), self.step, self.n_steps)
         stage["J"] = J
         stage["todo"] = self.todo(rays, k, J)
         return stage["todo"]

@@ -106,7 +106,78 @@ def anchor_bounds(model: pin.Model, cyl: CylinderSet) -> AnchorBounds:
     return AnchorBounds(kind, leg, reach, h_radius, piece_reach, piece_cuts)
 
 
+@dataclass(frozen=True)
+class AnchorBalls:
+    """Per cylinder g a ball that holds the whole cylinder whatever the joint angles: about a
+    point fixed in the world (``fixed``: links i1, i2, i6 about their joint origins on e_i1 or
+    at F_i, link i5 about F_i with radius |H_i - F_i| + its reach, the bodies fixed to the
+    base about their centres) or about the platform origin (``platform``: the platform side),
+    of radius ``radius`` (m: the reach plus the cylinder's radius). Two balls farther apart than
+    the safety distance prove a pair clear without evaluating it (the march's pair proofs)."""
+
+    fixed: np.ndarray  # (G,) bool
+    platform: np.ndarray  # (G,) bool
+    centre: np.ndarray  # (G, 3) m, the fixed balls' centres (0 elsewhere)
+    radius: np.ndarray  # (G,) m
+
+
+def anchor_balls(model: pin.Model, cyl: CylinderSet, an: AnchorBounds, seed: int = 0) -> AnchorBalls:
+    """:class:`AnchorBalls` of the robot's cylinders; a ball's centre counts as fixed only where
+    the forward kinematics at two random configurations puts it at the same point (to 1e-9 m),
+    so a joint origin off its parent's axis is never taken for a fixed point."""
+    G = len(cyl.names)
+    fixed = np.zeros(G, dtype=bool)
+    centre = np.zeros((G, 3))
+    radius = an.reach + cyl.radius
+    root = [j for j in range(1, model.njoints) if model.joints[j].shortname() == "JointModelFreeFlyer"][0]
+    plat = an.kind == BODY_KINDS.index("platform")
+    if not (model.parents[root] == 0 and np.allclose(model.jointPlacements[root].homogeneous, np.eye(4))):
+        plat = np.zeros(G, dtype=bool)
+    rng = np.random.default_rng(seed)
+    data = model.createData()
+    seen = []
+    for _ in range(2):
+        pin.forwardKinematics(model, data, _random_q(model, rng))
+        seen.append([data.oMi[j].translation.copy() for j in range(model.njoints)])
+    for g in range(G):
+        k = int(an.kind[g])
+        j = int(cyl.joint[g])
+        if k < 0:
+            c0 = c1 = cyl.t_local[g]
+            radius[g] = float(np.hypot(cyl.half_length[g], cyl.radius[g]))
+        elif BODY_KINDS[k] in ("link1", "link2", "link6"):
+            c0, c1 = seen[0][j], seen[1][j]
+        elif BODY_KINDS[k] == "link5":
+            jp = int(model.parents[j])
+            c0, c1 = seen[0][jp], seen[1][jp]
+            radius[g] = an.h_radius[an.leg[g]] + an.reach[g] + cyl.radius[g]
+        else:
+            continue
+        if np.allclose(c0, c1, rtol=0.0, atol=1e-9):
+            fixed[g] = True
+            centre[g] = c0
+    return AnchorBalls(fixed, plat, centre, radius)
+
+
+def _random_q(model: pin.Model, rng: np.random.Generator) -> np.ndarray:
+    """A configuration with every revolute angle uniform in (-pi, pi) and a random platform pose."""
+    q = pin.neutral(model)
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.shortname() == "JointModelFreeFlyer":
+            q[jm.idx_q : jm.idx_q + 3] = rng.uniform(-0.5, 0.5, 3)
+            quat = rng.normal(size=4)
+            q[jm.idx_q + 3 : jm.idx_q + 7] = quat / np.linalg.norm(quat)
+        elif jm.nq == 1:
+            q[jm.idx_q] = rng.uniform(-np.pi, np.pi)
+        elif jm.nq == 2:  # unbounded revolute (cos, sin)
+            a = rng.uniform(-np.pi, np.pi)
+            q[jm.idx_q : jm.idx_q + 2] = (np.cos(a), np.sin(a))
+    return q
+
+
 _ANCHORS: WeakKeyDictionary = WeakKeyDictionary()
+_BALLS: WeakKeyDictionary = WeakKeyDictionary()
 
 
 def checker_anchors(checker: FeasibilityChecker) -> AnchorBounds:
@@ -115,3 +186,11 @@ def checker_anchors(checker: FeasibilityChecker) -> AnchorBounds:
     if an is None:
         an = _ANCHORS[checker] = anchor_bounds(checker.robot.model, checker.collisions.cyl)
     return an
+
+
+def checker_balls(checker: FeasibilityChecker) -> AnchorBalls:
+    """:func:`anchor_balls` of a feasibility checker's cylinders, computed once per checker."""
+    b = _BALLS.get(checker)
+    if b is None:
+        b = _BALLS[checker] = anchor_balls(checker.robot.model, checker.collisions.cyl, checker_anchors(checker))
+    return b
