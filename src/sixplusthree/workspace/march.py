@@ -36,8 +36,12 @@ a grid point reached through feasible ones.
 
 Where a margin is small the refined march steps one grid point at a time. With collisions it
 also proves collision pairs one by one (:class:`_PairProofs`): a pair evaluated at a feasible
-grid point stays clear over its slack / its rate bound; until that proof runs out the pair is
-not evaluated again on that ray. A step evaluates the kinematic limits first, then only the
+grid point stays clear over its slack / its rate bound, tried on a ladder of stretches
+(``PROOF_LEVELS`` x s1: short stretches have tight rates, long ones reach farther for pairs far
+from the margin); on translational rays the ranges of rho_i and a_i over a stretch come from
+S_i's known velocity (:func:`_link_rates`); until that proof runs out the pair is not evaluated
+again on that ray. Pairs whose anchor balls (:class:`~.speed_bounds.AnchorBalls`) keep apart
+are proven before the march starts (:func:`static_clearance`). A step evaluates the kinematic limits first, then only the
 pairs whose proofs end before the jump the kinematic margins allow, so the verdicts are those
 of evaluating every pair. Both marches are vectorised over the rays; tested equal to the
 plain march, and the bounds against sampled distances (``tests/test_march_bounds.py``).
