@@ -36,7 +36,7 @@ def test_noise_free_recovery(noise_free):
     assert s["position_error_rms_after_m"] < 1e-9 and s["position_error_max_after_m"] < 1e-9
     assert s["orientation_error_rms_after_rad"] < 1e-9
     pe = s["parameter_error_max"]
-    # entries not touched by the weakly identifiable l6 + l7 direction held at nominal: to 1e-8 of 1 mm / 1 rad
+    # entries without a component in the unidentifiable combinations: to 1e-8 of the lengths (0.1 to 0.3 m)
     for k in ("F_offset_m", "d_offset_m", "l2_m", "l3_m", "l4_m"):
         assert pe[k] < 1e-11 * 1e3, (k, pe[k])
     assert pe["e1_tilt_rad"] < 1e-8
@@ -44,6 +44,53 @@ def test_noise_free_recovery(noise_free):
     assert {"leg1.l_e1", "leg2.l_e1", "leg3.l_e1"} <= set(s["unidentifiable_parameters"])
     assert all(n + "_m" not in s["identified_parameters"] for n in s["unidentifiable_parameters"])
     assert "leg2.F_offset.x_m" in s["identified_parameters"] and "encoder_zero.theta_11_rad" in s["identified_parameters"]
+    # the combinations are named: l6 + l7 of each leg (a nearly parallelogram five-bar), and the l_e1
+    # (the three l6 + l7 directions have nearby singular values and may mix between legs)
+    combos = s["unidentifiable_combinations"]
+    terms = [[t.split()[-1] for t in c.split(" + ")] for c in combos]
+    five_bar = [t for t in terms if all(n.endswith((".l6", ".l7")) for n in t)]
+    assert len(five_bar) == 3 and sum(all(n.endswith(".l_e1") for n in t) for t in terms) == 3, combos
+    assert {f"leg{i}.{k}" for i in (1, 2, 3) for k in ("l6", "l7")} <= {n for t in five_bar for n in t}, combos
+    report = (noise_free / "id" / "report.md").read_text()
+    assert all(c in report for c in combos)
+
+
+def test_noise_free_error_lies_in_the_unidentifiable_combinations(noise_free):
+    """Every identifiable combination is recovered: the error of the estimate (robot, setup and
+    the nuisance angles), scaled by the typical errors, has no component on the identifiable
+    subspace (the leading right singular vectors of the scaled reduced identification Jacobian,
+    at the midpoint between truth and estimate, where r(estimate) - r(truth) = J e to third
+    order) beyond 1e-8 of the true deviation's size. What is left (l6 + l7 per leg, l_e1: about
+    a millimetre here) is what the measurements cannot tell."""
+    import csv
+
+    from sixplusthree.calibration.evaluate import forward_poses
+
+    params = load_parameters("prototype")
+    sim = json.loads((noise_free / "sim" / "summary.json").read_text())
+    ids = json.loads((noise_free / "id" / "summary.json").read_text())
+    meas = M.read_measurements(noise_free / "sim" / "measurements.csv")
+    truth = sets.to_vector(load_parameters(noise_free / "sim" / "truth.yaml").per_leg)
+    est = sets.to_vector(load_parameters(noise_free / "id" / "calibrated.yaml").per_leg)
+    setup_true = M.Setup(np.array([sim["setup"][MO.unit_name(n)] for n in M.SETUP_NAMES]))
+    setup_est = M.Setup(np.array([ids["identified_parameters"][MO.unit_name(n)] for n in M.SETUP_NAMES]))
+    with open(noise_free / "sim" / "poses.csv") as f:
+        beta_true = np.array([[float(r[f"beta{i}_rad"]) for i in (1, 2, 3)] for r in csv.DictReader(f)])
+    model = MO.IdentificationModel(params, meas, np.array([n not in MO.FRAME_FIXED for n in sets.names()]),
+                                   np.zeros(sets.SIZE))
+    _, _, beta_est = forward_poses(model.geometry(est), meas.readings, params.redundancy.beta_limits)
+    x_true, x_est = model.pack(truth, setup_true, beta_true), model.pack(est, setup_est, beta_est)
+    assert np.abs(model.residuals(x_true)).max() < 1e-13 and np.abs(model.residuals(x_est)).max() < 1e-9
+    m = model.n_robot + model.n_setup
+    scale = model.x_scale()[:m]
+    e = (x_est - x_true)[:m] / scale
+    Jr = MO.reduced_jacobian(model, model.jacobian(0.5 * (x_true + x_est), step=1e-4))
+    _, sv, Vt = np.linalg.svd(Jr)
+    rank = ids["identification_rank"]
+    assert sv[rank - 1] > 1e-4 * sv[0] > sv[rank]
+    size = np.linalg.norm(truth[model.free] / scale[:model.n_robot])
+    assert np.linalg.norm(Vt[:rank] @ e) < 1e-8 * size, np.linalg.norm(Vt[:rank] @ e) / size
+    assert np.linalg.norm(Vt[rank:] @ e) > 1e3 * np.linalg.norm(Vt[:rank] @ e)  # the error is real, and unidentifiable
 
 
 def test_calibrated_set_is_loadable_and_evaluates(noise_free, cli):
@@ -125,7 +172,7 @@ def test_jig_recovers_the_encoder_zeros_to_the_quantisation_step(cli, tmp_path):
 def test_noisy_planned_poses_calibrate_to_tens_of_micrometres(cli, tmp_path):
     """0.02 mm / 0.005 deg noise and 16384-count encoders, 40 planned poses: the held-out error of
     the calibrated model (noise-free held-out poses of the same truth, another pose seed) is at
-    most 0.05 mm and 0.01 deg RMS; planned poses have the larger O1 and the smaller error."""
+    most 0.05 mm and 0.012 deg RMS; planned poses have the larger O1 and the smaller error."""
     out = {}
     code, _, err = cli("calibrate", "plan", "--poses", "40", "--out", str(tmp_path / "plan"))
     assert code == 0, err
@@ -144,7 +191,10 @@ def test_noisy_planned_poses_calibrate_to_tens_of_micrometres(cli, tmp_path):
     before = json.loads((tmp_path / "id_planned" / "summary.json").read_text())["position_error_rms_before_m"]
     assert before > 1e-3  # millimetres before
     assert out["planned"]["position_error_rms_m"] <= 0.05e-3
-    assert out["planned"]["orientation_error_rms_rad"] <= np.deg2rad(0.01)
+    # 0.01 deg before the out-of-plane deviations (tilted e_i2 and platform revolute axes, S_i off
+    # the five-bar plane) were drawn and identified; with them 0.0078 .. 0.0107 deg over perturb
+    # seeds 0 .. 3 (0.0061 .. 0.0083 without): the revolute tilts about rho_i are weakly observable
+    assert out["planned"]["orientation_error_rms_rad"] <= np.deg2rad(0.012)
     assert out["planned"]["position_error_rms_m"] < out["random"]["position_error_rms_m"]
 
 
@@ -162,3 +212,111 @@ def test_the_api_checks_as_the_command_line(cli, robot_proto, tmp_path):
         assert code == 2 and words in err and not (tmp_path / "x").exists()
     with pytest.raises(InputError, match="--poses 2: allowed a whole number of poses from 4 to 5000"):
         s3.simulated_calibration(robot_proto, n_poses=2)
+
+
+@pytest.fixture(scope="module")
+def built_robot():
+    """The robot of a random built truth (calibration.model.random_truth, seed 3): per-leg
+    lengths, axes, positions and encoder zeros."""
+    from sixplusthree.model.loading import load_robot
+
+    params = load_parameters("prototype")
+    return load_robot(sets.with_per_leg(params, MO.random_truth(np.random.default_rng(3))))
+
+
+def test_leg_model_uses_each_legs_own_lengths(built_robot, robot_proto):
+    """On a per-leg set the paper's leg model closes each five-bar with its leg's lengths: the
+    passive angles equal the exact model's (closed-form IK) to 1e-12, and in the limit where the
+    leg model is exact (the end-effector as three point masses at the S_i) M, c and tau_g equal
+    the exact 9 x 9 model's blocks to 1e-10; the compiled torque kernel equals the Python route."""
+    from sixplusthree.control.controllers import ControllerOptions, LegTorqueLaw
+    from sixplusthree.dynamics.exact import ActuatedDynamics
+    from sixplusthree.dynamics.leg import LEG_JOINTS, LegModel
+
+    from .dynamics_helpers import lumped_end_effector, random_configurations
+
+    r = built_robot
+    assert np.ptp(r.geometry.legs.l7) > 1e-4 and np.ptp(r.geometry.legs.l5) > 1e-4  # the legs differ
+    lumped = lumped_end_effector(r)
+    legs, exact, nominal = LegModel(lumped), ActuatedDynamics(lumped), LegModel(robot_proto)
+    rng = np.random.default_rng(4)
+    worst_nominal = 0.0
+    for q in random_configurations(r, 2, seed=5):
+        td = rng.normal(size=9)
+        t = exact.evaluate(q, td)
+        for i in range(3):
+            s = slice(3 * i, 3 * i + 3)
+            th = q[r.actuated_q[s]]
+            ref = [q[r.joint_q_index(f"leg{i + 1}_{n}")] for n in LEG_JOINTS]
+            assert np.allclose(legs.configuration(th, i), ref, atol=1e-12, rtol=0)
+            worst_nominal = max(worst_nominal, float(np.max(np.abs(nominal.configuration(th, i) - ref))))
+            lt = legs.evaluate(i, th, td[s])
+            assert np.allclose(t.M[s, s], lt.M, atol=1e-10, rtol=0)
+            assert np.allclose(t.c[s], lt.c, atol=1e-10, rtol=0)
+            assert np.allclose(t.g[s], lt.tau_g, atol=1e-10, rtol=0)
+        assert np.allclose(t.M[:3, 3:], 0.0, atol=1e-10) and np.allclose(t.M[3:6, 6:], 0.0, atol=1e-10)
+    assert worst_nominal > 1e-4  # the nominal lengths would close these five-bars elsewhere (rad)
+    law_c, law_p = LegTorqueLaw(r, ControllerOptions()), LegTorqueLaw(r, ControllerOptions(), compiled=False)
+    q = random_configurations(r, 1, seed=6)[0]
+    th, (w, e, de, acc) = q[r.actuated_q], rng.normal(size=(4, 9))
+    assert np.allclose(law_c.torques(th, w, e, de, acc), law_p.torques(th, w, e, de, acc), atol=1e-10, rtol=1e-12)
+
+
+def test_simulated_encoders_read_the_encoder_zeros(built_robot):
+    """A built robot's encoders count from their own zeros: the simulator reports the counts of
+    the readings (joint angle + encoder zero) and the controllers turn them back into joint
+    angles (RobotGeometry.joint_angles). With zeros of whole counts the quantisation is the same
+    as without zeros, so the same motion (collaborative hold off the reference, then position
+    control along a move) is the same to 1e-9 rad, while the counts differ by the zeros."""
+    from sixplusthree.control.controllers import CollaborativeController, PositionController
+    from sixplusthree.control.trajectory import Waypoint, sample
+    from sixplusthree.model.configuration import configuration_from_pose
+    from sixplusthree.model.loading import load_robot
+    from sixplusthree.orientation import rpy_matrix
+    from sixplusthree.simulation.loop import run_loop
+    from sixplusthree.simulation.plant import PinocchioPlant
+
+    params = built_robot.params
+    step = 2 * np.pi / params.motor.encoder_counts
+    dev = sets.to_vector(params.per_leg)
+    ez = np.array(sets.kind_of()) == "encoder_zero"
+    whole = np.round(dev[ez] / step)
+    assert np.count_nonzero(whole) == 9
+    dev[ez] = whole * step
+    zeroed = dev.copy()
+    zeroed[ez] = 0.0
+    robots = [load_robot(sets.with_per_leg(params, d)) for d in (dev, zeroed)]
+    dt, p0, Q0 = 5e-4, np.array([0.05, -0.03, 0.32]), rpy_matrix(0.15, -0.1, 0.2)
+    b = np.full(3, np.pi / 2)
+    out = []
+    for r in robots:
+        pl = PinocchioPlant(r, dt=dt)
+        pl.reset(configuration_from_pose(r, p0, Q0, b))
+        counts0 = pl.encoders()
+        ctrl = CollaborativeController(r, dt, p0, Q0)
+        ctrl.reset(counts0)
+        hold = run_loop(pl, ctrl, 300)
+        ref = sample(r, [Waypoint(p0, Q0, beta=b), Waypoint(p0 + [0.02, 0.0, 0.01], Q0, beta=b, duration=0.1)], dt)
+        ctrl = PositionController(r, ref)
+        ctrl.reset(pl.encoders())
+        move = run_loop(pl, ctrl, len(ref) - 1, reference=ref)
+        out.append((counts0, hold, move))
+    (c_a, hold_a, move_a), (c_b, hold_b, move_b) = out
+    assert np.array_equal(c_a - c_b, whole.astype(np.int64))  # the encoders report readings
+    assert np.abs(hold_a["theta"] - hold_b["theta"]).max() < 1e-9
+    assert np.abs(move_a["theta"] - move_b["theta"]).max() < 1e-9
+    assert np.ptp(move_a["position"][:, 0]) > 0.015  # it moved
+    assert np.abs(hold_a["theta"][-1] - hold_a["theta"][0]).max() < 1e-3  # and held (a zero taken as an angle: degrees)
+
+
+def test_two_in_memory_per_leg_sets_of_one_file_build_their_own_models(built_robot):
+    """Sets made in memory from one parameter file (calibration.sets.with_per_leg) each get their
+    own Pinocchio model in one process: each closes its loops at its own IK to 1e-12 m."""
+    from sixplusthree.model.assembly import residual_norm
+    from sixplusthree.model.configuration import configuration_from_pose
+    from sixplusthree.model.loading import load_robot
+
+    other = load_robot(sets.with_per_leg(built_robot.params, MO.random_truth(np.random.default_rng(4))))
+    for r in (built_robot, other):
+        q = configuration_from_pose(r, np.array([0.02, -0.01, 0.34]), np.eye(3), np.full(3, np.pi / 2))
+        assert residual_norm(r, q) < 1e-12
