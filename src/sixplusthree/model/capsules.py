@@ -40,7 +40,8 @@ if HAVE_NUMBA:
 else:  # pragma: no cover - exercised where numba is absent
     _inline = jit
 
-__all__ = ["HAVE_NUMBA", "tree_segments", "pair_bounds_dense", "pair_bounds_entries", "leg_quantities", "pair_clearance_entries"]
+__all__ = ["HAVE_NUMBA", "tree_segments", "pair_bounds_dense", "pair_bounds_entries", "scatter_entries", "leg_quantities",
+           "pair_clearance_entries", "speed_parts", "kinematic_bound"]
 
 
 @_inline
@@ -179,6 +180,35 @@ def pair_bounds_entries(start, d, ax, cen, rows, ks, first, second, radius, sphe
         else:
             lower[e] = lo
             upper[e] = np.inf
+
+
+@jit
+def scatter_entries(rows, ks, lo, up, ex, close, lower, upper, exact, close_mask, row_min, row_close):
+    """The (N, P) arrays of evaluated entries (configuration rows[e], pair ks[e]): ``lower``,
+    ``upper`` inf and ``exact``, ``close_mask`` False where not evaluated, the entries' values
+    elsewhere; per configuration ``row_min`` the smallest distance that decides the verdict
+    (``lo`` where exact, else ``up`` where close, else ``lo``; inf without entries) and
+    ``row_close`` whether any entry is close."""
+    N, P = lower.shape
+    for n in range(N):
+        row_min[n] = np.inf
+        row_close[n] = False
+        for k in range(P):
+            lower[n, k] = np.inf
+            upper[n, k] = np.inf
+            exact[n, k] = False
+            close_mask[n, k] = False
+    for e in range(rows.shape[0]):
+        n, k = rows[e], ks[e]
+        lower[n, k] = lo[e]
+        upper[n, k] = up[e]
+        exact[n, k] = ex[e]
+        close_mask[n, k] = close[e]
+        v = lo[e] if (ex[e] or not close[e]) else up[e]
+        if v < row_min[n]:
+            row_min[n] = v
+        if close[e]:
+            row_close[n] = True
 
 
 @jit
@@ -352,20 +382,24 @@ def _frame_rate(A, B, f, r, ga, gb, ra, rb):
 
 
 @jit
-def pair_clearance_entries(rows, cols, pos, lower, exact, c, cx, need, has_need, A, B, X, first, second, primary, platform,
-                           cut_first, cut_link3, translates, arm, leg, turn_c, turn_x, reach, piece_reach, piece_cuts, radius, start, direction, has_segments,
-                           safety, band, out):
+def pair_clearance_entries(rows, cols, pos, lower, exact, C, need, has_need, A, B, first, second, primary, platform,
+                           cut_first, cut_link3, translates, arm, leg, turn, reach, piece_reach, piece_cuts, radius, start, direction,
+                           has_segments, safety, band, out):
     """The per-entry part of the workspace march's pair proof (``workspace.march.pair_clearance``,
-    its numpy reference, same formulas and order): for each entry e (feasible row ``rows[e]``,
-    pair ``cols[e]``, distance row ``pos[e]``), out[e] = the stretch (units of the ray parameter)
-    over which the pair stays clear, from its slack (``lower``/``exact``, m) and the rates of the
-    speed tables A + B reach (stretch ``c[row]``; frames world 0, platform 1, leg 2, (3, M, G)),
-    with the cut cylinder's pieces (``piece_cuts``, ``piece_reach``) where the whole proves less
-    than ``need`` (or c), and the longer stretch ``cx[row]`` (tables ``X``, rates per unit of
-    the parameter) where the whole stretch c is proven; the pairs that ``translates`` (opposite
-    sides of a parallelogram) also at most ``arm`` x the leg's five-bar angle rate ``turn_c``
-    (``turn_x`` over cx)."""
+    its numpy reference, same formulas and order) over its ladder of stretches: for each entry e
+    (feasible row ``rows[e]``, pair ``cols[e]``, distance row ``pos[e]``), out[e] = the longest
+    stretch (units of the ray parameter) over which the pair is proven to stay clear, from its
+    slack (``lower``/``exact``, m) and, per rung j, the rates of the speed tables A[j] + B[j]
+    reach (stretch ``C[j, row]``; frames world 0, platform 1, leg 2; (L, 3, M, G)), with the cut
+    cylinder's pieces (``piece_cuts``, ``piece_reach``) where the whole proves less than
+    ``need`` (or C[j]), and the longer stretch C[j + 1] (tables A[j + 1] + B[j + 1] reach, whole
+    cylinders) where the whole stretch C[j] is proven; the pairs that ``translates`` (opposite
+    sides of a parallelogram) also at most ``arm`` x the leg's five-bar angle rate ``turn[j]``
+    (L, M, 3). The pieces' slacks are computed once per entry; the whole pair's bound over
+    C[j + 1] is the next rung's, computed once."""
     npieces = piece_reach.shape[1]
+    nl = C.shape[0]
+    pslack = np.empty(npieces)
     for e in range(rows.shape[0]):
         r, p, ps = rows[e], cols[e], pos[e]
         lo = lower[ps, p]
@@ -373,41 +407,128 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, c, cx, need, has_need,
         slack = _nmax(tlb - safety - band, 0.0)
         ga, gb = first[p], second[p]
         ra, rb = reach[ga], reach[gb]
-        rate = _frame_rate(A, B, primary[p], r, ga, gb, ra, rb)
-        if platform[p]:
-            rate = _nmin(rate, _frame_rate(A, B, 1, r, ga, gb, ra, rb))
-        tr = arm[p] * turn_c[r, leg[p]] if translates[p] else np.inf
-        rate = _nmin(rate, tr)
-        ce = c[r]
-        best = _nmin(ce, slack / _nmax(rate, 1e-300))
-        want = _nmin(need[e], ce) if has_need else ce
-        if has_segments and best < want and math.isfinite(lo) and cut_link3[p]:
-            if cut_first[p]:
-                gc, go = ga, gb
-            else:
-                gc, go = gb, ga
-            radii = radius[gc] + radius[go]
-            sbx, sby, sbz = start[0, go, ps], start[1, go, ps], start[2, go, ps]
-            dbx, dby, dbz = direction[0, go, ps], direction[1, go, ps], direction[2, go, ps]
-            dax, day, daz = direction[0, gc, ps], direction[1, gc, ps], direction[2, gc, ps]
-            piece_best = np.inf
-            for j in range(npieces):
-                t0, t1 = piece_cuts[gc, j], piece_cuts[gc, j + 1]
-                vx, vy, vz, _, _ = _closest(start[0, gc, ps] + t0 * dax, start[1, gc, ps] + t0 * day, start[2, gc, ps] + t0 * daz,
-                                            (t1 - t0) * dax, (t1 - t0) * day, (t1 - t0) * daz, sbx, sby, sbz, dbx, dby, dbz)
-                pslack = _nmax(math.sqrt(vx * vx + vy * vy + vz * vz) - radii - safety - band, 0.0)
-                f = primary[p]
-                pr = (A[f, r, gc] + B[f, r, gc] * piece_reach[gc, j]) + (A[f, r, go] + B[f, r, go] * reach[go])
-                if platform[p]:
-                    pr = _nmin(pr, (A[1, r, gc] + B[1, r, gc] * piece_reach[gc, j]) + (A[1, r, go] + B[1, r, go] * reach[go]))
-                pr = _nmin(pr, tr)
-                piece_best = _nmin(piece_best, pslack / _nmax(pr, 1e-300))
-            best = _nmax(best, _nmin(ce, piece_best))
-        if best >= ce * (1.0 - 1e-9):
-            rate = X[primary[p], r, ga] + X[primary[p], r, gb]
+        f = primary[p]
+        have_pieces = False
+        if cut_first[p]:
+            gc, go = ga, gb
+        else:
+            gc, go = gb, ga
+        result = -np.inf
+        # the rates grow with the stretch, so once a rung is not proven over all of its stretch
+        # (its pieces tried where they apply) the longer ones prove less: the ladder stops there
+        # (the numpy route evaluates them all)
+        for j in range(nl):
+            rate = _frame_rate(A[j], B[j], f, r, ga, gb, ra, rb)
             if platform[p]:
-                rate = _nmin(rate, X[1, r, ga] + X[1, r, gb])
-            if translates[p]:
-                rate = _nmin(rate, arm[p] * turn_x[r, leg[p]])
-            best = _nmax(best, _nmin(cx[r], slack / _nmax(rate, 1e-300)))
-        out[e] = best
+                rate = _nmin(rate, _frame_rate(A[j], B[j], 1, r, ga, gb, ra, rb))
+            tr = arm[p] * turn[j, r, leg[p]] if translates[p] else np.inf
+            rate = _nmin(rate, tr)
+            ce = C[j, r]
+            best = _nmin(ce, slack / _nmax(rate, 1e-300))
+            want = _nmin(need[e], ce) if has_need else ce
+            cuttable = j < nl - 1 and has_segments and math.isfinite(lo) and cut_link3[p]
+            if cuttable and best < want:
+                if not have_pieces:
+                    radii = radius[gc] + radius[go]
+                    sbx, sby, sbz = start[0, go, ps], start[1, go, ps], start[2, go, ps]
+                    dbx, dby, dbz = direction[0, go, ps], direction[1, go, ps], direction[2, go, ps]
+                    dax, day, daz = direction[0, gc, ps], direction[1, gc, ps], direction[2, gc, ps]
+                    for k in range(npieces):
+                        t0, t1 = piece_cuts[gc, k], piece_cuts[gc, k + 1]
+                        vx, vy, vz, _, _ = _closest(start[0, gc, ps] + t0 * dax, start[1, gc, ps] + t0 * day, start[2, gc, ps] + t0 * daz,
+                                                    (t1 - t0) * dax, (t1 - t0) * day, (t1 - t0) * daz, sbx, sby, sbz, dbx, dby, dbz)
+                        pslack[k] = _nmax(math.sqrt(vx * vx + vy * vy + vz * vz) - radii - safety - band, 0.0)
+                    have_pieces = True
+                piece_best = np.inf
+                for k in range(npieces):
+                    pr = (A[j, f, r, gc] + B[j, f, r, gc] * piece_reach[gc, k]) + (A[j, f, r, go] + B[j, f, r, go] * reach[go])
+                    if platform[p]:
+                        pr = _nmin(pr, (A[j, 1, r, gc] + B[j, 1, r, gc] * piece_reach[gc, k]) + (A[j, 1, r, go] + B[j, 1, r, go] * reach[go]))
+                    pr = _nmin(pr, tr)
+                    piece_best = _nmin(piece_best, pslack[k] / _nmax(pr, 1e-300))
+                best = _nmax(best, _nmin(ce, piece_best))
+            result = best if j == 0 else _nmax(result, best)
+            if not best >= ce * (1.0 - 1e-9) and not (cuttable and best >= want):
+                break
+        out[e] = result
+
+
+@jit
+def speed_parts(kind, leg, h_radius, vS, vp, om, w1, w2, w3, o2, o3, A, B):
+    """The speed tables of the march's pair proofs (``workspace.march.speed_tables`` with
+    ``pieces``, the same values): per rung l, frame (world 0, platform 1, leg 2), row r and
+    cylinder g, a point at distance x from its body's anchor moves at most at A + B x. ``kind``
+    (G,) index into ``speed_bounds.BODY_KINDS`` (link1, link2, link6, link3, link5, platform;
+    -1 fixed to the base), ``leg`` (G,) (-1: none); ``vS`` (M, 3), ``vp``, ``om`` (M,); the link
+    rates (L, M, 3); A, B (L, 3, M, G)."""
+    L, _, M, G = A.shape
+    inf = np.inf
+    for lv in range(L):
+        for r in range(M):
+            for g in range(G):
+                k = kind[g]
+                i = leg[g] if leg[g] >= 0 else 0
+                a0 = a1 = a2 = 0.0
+                b0 = b1 = b2 = 0.0
+                if k == 0:  # link1
+                    a1, a2 = inf, 0.0
+                    b0 = w1[lv, r, i]
+                elif k == 1:  # link2
+                    a1 = inf
+                    b0, b2 = o2[lv, r, i], w2[lv, r, i]
+                elif k == 2:  # link6
+                    a1 = inf
+                    b0, b2 = o3[lv, r, i], w3[lv, r, i]
+                elif k == 3:  # link3
+                    a0, a2 = vS[r, i], vS[r, i]
+                    b0, b1, b2 = o3[lv, r, i], o3[lv, r, i] + om[r], w3[lv, r, i]
+                elif k == 4:  # link5
+                    a0, a1, a2 = h_radius[i] * o3[lv, r, i], inf, h_radius[i] * w3[lv, r, i]
+                    b0, b2 = o2[lv, r, i], w2[lv, r, i]
+                elif k == 5:  # platform side
+                    a0, a2 = vp[r], inf
+                    b0 = om[r]
+                else:  # fixed to the base
+                    a1, a2 = inf, inf
+                A[lv, 0, r, g], A[lv, 1, r, g], A[lv, 2, r, g] = a0, a1, a2
+                B[lv, 0, r, g], B[lv, 1, r, g], B[lv, 2, r, g] = b0, b1, b2
+
+
+@jit
+def kinematic_bound(s, s1, vS, a, rho, spherical, normal, link2, link3, uS, has_u, omega, l2, l3, amin, rho_lo, rho_hi,
+                    sph_range, out):
+    """out[r] = min(s1[r], the stretch over which the spherical joints stay in range when the
+    rate bounds hold over s[r]) per row r: ``workspace.march.safe_distance``'s B(s), the link i3
+    rate o3 of ``workspace.march._link_rates`` (no grid step; with S_i's velocity ``uS`` where
+    ``has_u``) per leg, the same formulas and order. Arrays per row (M,) or (M, 3) (legs) or
+    (M, 3, 3) (leg unit vectors); the lengths and limits per leg (3,); m, rad."""
+    M = s.shape[0]
+    for r in range(M):
+        best = np.inf
+        for i in range(3):
+            v = vS[r, i]
+            sr = s[r]
+            a_lb = _nmax(_nmax(a[r, i] - v * sr, amin[i]), 1e-300)
+            r1 = _nmin(_nmax(rho[r, i] - v * sr, rho_lo[i]), rho_hi[i])
+            r2 = _nmin(_nmax(rho[r, i] + v * sr, rho_lo[i]), rho_hi[i])
+            l2i, l3i = l2[i], l3[i]
+            l2l3 = 2 * l2i * l3i
+            c1 = _nmin(_nmax((l2i**2 + l3i**2 - r1**2) / l2l3, -1.0), 1.0)
+            c2 = _nmin(_nmax((l2i**2 + l3i**2 - r2**2) / l2l3, -1.0), 1.0)
+            sin_lb = _nmin(math.sqrt(1 - c1**2), math.sqrt(1 - c2**2))
+            w1 = v / a_lb
+            w2 = v / (l2i * sin_lb) if sin_lb > 0.0 else np.inf
+            w3 = v / (l3i * sin_lb) if sin_lb > 0.0 else np.inf
+            o2 = _nmax(w1, w2)
+            o3 = _nmax(w1, w3)
+            if has_u:
+                ux, uy, uz = uS[r, 0], uS[r, 1], uS[r, 2]
+                grow = v * sr
+                un = abs(ux * normal[r, i, 0] + uy * normal[r, i, 1] + uz * normal[r, i, 2])
+                ud2 = abs(ux * link2[r, i, 0] + uy * link2[r, i, 1] + uz * link2[r, i, 2])
+                p1 = _nmin(w1, (un + grow * w1) / a_lb)
+                p3 = _nmin(w3, (ud2 + grow * o2) / (l3i * sin_lb)) if sin_lb > 0.0 else w3
+                o3 = _nmin(o3, math.hypot(p1, p3))
+            b = (sph_range[i] - spherical[r, i]) / (o3 + omega[r])
+            best = _nmin(best, b) if i > 0 else b
+        out[r] = _nmin(s1[r], best)

@@ -36,8 +36,12 @@ a grid point reached through feasible ones.
 
 Where a margin is small the refined march steps one grid point at a time. With collisions it
 also proves collision pairs one by one (:class:`_PairProofs`): a pair evaluated at a feasible
-grid point stays clear over its slack / its rate bound; until that proof runs out the pair is
-not evaluated again on that ray. A step evaluates the kinematic limits first, then only the
+grid point stays clear over its slack / its rate bound, tried on a ladder of stretches
+(``PROOF_LEVELS`` x s1: short stretches have tight rates, long ones reach farther for pairs far
+from the margin); on translational rays the ranges of rho_i and a_i over a stretch come from
+S_i's known velocity (:func:`_link_rates`); until that proof runs out the pair is not evaluated
+again on that ray. Pairs whose anchor balls (:class:`~.speed_bounds.AnchorBalls`) keep apart
+are proven before the march starts (:func:`static_clearance`). A step evaluates the kinematic limits first, then only the
 pairs whose proofs end before the jump the kinematic margins allow, so the verdicts are those
 of evaluating every pair. Both marches are vectorised over the rays; tested equal to the
 plain march, and the bounds against sampled distances (``tests/test_march_bounds.py``).
@@ -54,14 +58,20 @@ import numpy as np
 from ..model import capsules
 from ..model.collision import GJK_BAND, segment_distance_T
 from ..model.feasibility import FeasibilityChecker, FeasibilityResult
-from .speed_bounds import BODY_KINDS, N_PIECES, checker_anchors
+from .speed_bounds import BODY_KINDS, N_PIECES, checker_anchors, checker_balls
 
 COOLDOWN = 4
-#: pair proofs: the stretch c = PROOF_FRACTION x s1 (tight rates), then for the pairs proven
-#: over all of it the longer stretch c x PROOF_EXTENSION (``pair_clearance``); chosen on slabs
-#: of both paper-resolution workspaces (fewest evaluations x cost)
-PROOF_FRACTION = 0.25
-PROOF_EXTENSION = 4.0
+#: pair proofs: a ladder of stretches c_j = PROOF_LEVELS[j] x s1 (s1 the kinematic stretch):
+#: over each c_j the tight rates with the cut pieces, then for the pairs proven over all of
+#: c_j the whole cylinders over c_(j+1) (``pair_clearance``); the best proof of the ladder
+#: counts. Chosen on slabs of the paper-resolution translational workspace (fewest evaluations
+#: x cost: (0.25, 1) 44,064 poses on five layers, (0.25, 0.5, 1) 37,566, one more rung 37,092)
+PROOF_LEVELS = (0.25, 0.5, 1.0, 4.0)
+#: the jump a step's renewals aim at, as a fraction of s1: a longer one saves poses but renews
+#: more pairs per pose (five paper-resolution layers: 0.25 47,043 poses and 1.59 M pair
+#: evaluations, 0.5 36,327 and 1.89 M, 1.0 32,619 and 2.11 M; seven torsions x 360 azimuths:
+#: 44,902 / 1.30 M, 43,494 / 1.78 M, 43,494 / 2.09 M)
+JUMP_FRACTION = 0.5
 #: rays marched together by one worker: their (rays x pairs) arrays stay small enough for the
 #: CPU caches (2000 rays: 8 % faster than 4000 at paper resolution, 360-ray layers and torsions)
 RAYS_PER_CHUNK = 2000
@@ -116,8 +126,10 @@ def _kinematic_stretch(checker: FeasibilityChecker, res: FeasibilityResult, rate
     return np.maximum(s1, 0.0)
 
 
-def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s: np.ndarray, step: float = 0.0):
-    """Angular rate bounds (each (M, 3)) valid over a stretch s, (w1, w2, w3, o2, o3): the
+def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s: np.ndarray, step: float = 0.0,
+                psi: bool = False):
+    """Angular rate bounds (each (M, 3); (L, M, 3) for stretches s (L, M)) valid over a stretch
+    s (M,), (w1, w2, w3, o2, o3): the
     five-bar plane's turn about e_i1 (w1), link i2's and link i3's turns in the plane (w2, w3),
     and the whole angular speeds of links i2 and i3 (o2, o3; links i5 and i6 turn as i2 and i3).
 
@@ -134,7 +146,18 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     Up to the kinematic stretch s1 the limits hold everywhere; beyond it they hold at the
     grid points the march has found feasible, so there the clip is widened by v_S x step / 2
     (every point of the path is within half a step of such a grid point). ``step`` = 0: the
-    stretch must not exceed s1."""
+    stretch must not exceed s1.
+
+    ``psi`` (the pair proofs): with ``rates.u_S``, first the ranges of rho_i and a_i over the
+    stretch from their rates along u (rho' = u . w, w the unit vector F_i -> S_i; a' = u . r,
+    r the unit vector from the axis e_i1 to S_i; each turns at most at v_S over its length's
+    lower bound, so |rho(s) - rho(0)| <= |u . w(0)| s + |u| v_S s^2 / (2 rho_lb), the same for
+    a), narrower than +- v_S s where u runs across them; and (M, 3) a bound of the rate of each
+    five-bar angle psi_i (appended): from
+    rho^2 = l2^2 + l3^2 - 2 l2 l3 cos(psi), |psi'| = rho |rho'| / (l2 l3 sin psi), with rho at
+    most its upper clip, |rho'| <= v_S, and never more than w2 + w3; with ``rates.u_S``, rho' =
+    u . w (w the unit vector F_i -> S_i, which turns at most at v_S / rho), so |rho'| <=
+    |u . w(0)| + |u| v_S s / rho_lb."""
     legs = res.legs
     lim = checker.limits
     vS = np.maximum(rates.v_S, 1e-12)
@@ -142,23 +165,48 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     half = vS * (0.5 * step)
     l2, l3 = checker.leg_lengths("l2", "l3")  # per leg (3,): the calibrated lengths where given
     l2l3 = 2 * l2 * l3
-    a_lb = np.maximum(np.maximum(legs.axis_distance - vS * s[:, None], lim.min_S_to_axis1 - half), 1e-300)
-    r1 = np.clip(legs.rho - vS * s[:, None], rho_lo - half, rho_hi + half)
-    r2 = np.clip(legs.rho + vS * s[:, None], rho_lo - half, rho_hi + half)
+    s = s[..., None]
+    a_lb = np.maximum(np.maximum(legs.axis_distance - vS * s, lim.min_S_to_axis1 - half), 1e-300)
+    r1 = np.clip(legs.rho - vS * s, rho_lo - half, rho_hi + half)
+    r2 = np.clip(legs.rho + vS * s, rho_lo - half, rho_hi + half)
+    directional = psi and rates.u_S is not None and legs.link2 is not None
+    if directional:
+        # rho' = u . w and a' = u . r (w: unit F_i -> S_i, r: unit from the axis e_i1 to S_i, in
+        # the plane), each unit vector turning at most at v_S / (its length's lower bound), so
+        # |rho(s) - rho(0)| <= |u . w(0)| s + |u| v_S s^2 / (2 rho_lb), the same for a
+        u = rates.u_S[:, None, :]
+        un = np.sqrt((rates.u_S * rates.u_S).sum(-1))[:, None]
+        wvec = l2[:, None] * legs.link2 + l3[:, None] * legs.link3  # S_i - F_i
+        e1 = np.asarray(checker.geometry.e1, dtype=float)
+        rvec = wvec - (wvec * e1).sum(-1)[..., None] * e1
+        wdir = wvec / np.maximum(legs.rho, 1e-300)[..., None]
+        rdir = rvec / np.maximum(legs.axis_distance, 1e-300)[..., None]
+        drho = np.minimum(vS * s, np.abs((u * wdir).sum(-1)) * s + un * vS * s * s / (2.0 * np.maximum(r1, 1e-300)))
+        da = np.minimum(vS * s, np.abs((u * rdir).sum(-1)) * s + un * vS * s * s / (2.0 * a_lb))
+        a_lb = np.maximum(np.maximum(legs.axis_distance - da, lim.min_S_to_axis1 - half), 1e-300)
+        r1 = np.clip(legs.rho - drho, rho_lo - half, rho_hi + half)
+        r2 = np.clip(legs.rho + drho, rho_lo - half, rho_hi + half)
     c1 = np.clip((l2**2 + l3**2 - r1**2) / l2l3, -1, 1)
     c2 = np.clip((l2**2 + l3**2 - r2**2) / l2l3, -1, 1)
     sin_lb = np.minimum(np.sqrt(1 - c1**2), np.sqrt(1 - c2**2))
-    w1, w2, w3 = vS / a_lb, vS / (l2 * sin_lb), vS / (l3 * sin_lb)
+    with np.errstate(divide="ignore"):  # a stretched or folded leg: no bound (inf)
+        w1, w2, w3 = vS / a_lb, vS / (l2 * sin_lb), vS / (l3 * sin_lb)
     o2, o3 = np.maximum(w1, w2), np.maximum(w1, w3)
     if rates.u_S is not None and legs.normal is not None:
         u = rates.u_S[:, None, :]
-        grow = vS * s[:, None]
+        grow = vS * s
         p1 = np.minimum(w1, (np.abs((u * legs.normal).sum(-1)) + grow * w1) / a_lb)
         p3 = np.minimum(w3, (np.abs((u * legs.link2).sum(-1)) + grow * o2) / (l3 * sin_lb))
         p2 = np.minimum(w2, (np.abs((u * legs.link3).sum(-1)) + grow * o3) / (l2 * sin_lb))
         o2, o3 = np.minimum(o2, np.hypot(p1, p2)), np.minimum(o3, np.hypot(p1, p3))
         w1, w2, w3 = p1, p2, p3
-    return w1, w2, w3, o2, o3
+    if not psi:
+        return w1, w2, w3, o2, o3
+    rho_rate = vS
+    if directional:
+        rho_rate = np.minimum(vS, np.abs((u * wdir).sum(-1)) + un * vS * s / np.maximum(r1, 1e-300))
+    dpsi = np.minimum(w2 + w3, r2 * rho_rate / np.maximum(l2 * l3 * sin_lb, 1e-300))  # 0 / 0 would be NaN
+    return w1, w2, w3, o2, o3, dpsi
 
 
 FRAMES = ("world", "platform", "leg")
@@ -283,7 +331,8 @@ def _translation_rates(frames: PairFrames, turn: np.ndarray, rows: np.ndarray, c
     H_i (E_i) turns about F_i at the rate of psi in that side's frame, so every point of it moves
     at arm x |psi'| relative to the other side, with |psi'| <= ``turn`` (M, 3) of the leg."""
     t = frames.translates[cols]
-    return np.where(t, frames.arm[cols] * turn[rows, frames.leg[cols]], np.inf)
+    with np.errstate(invalid="ignore"):  # arm 0 x turn inf where t is False
+        return np.where(t, frames.arm[cols] * turn[rows, frames.leg[cols]], np.inf)
 
 
 def _piece_rates(frames: PairFrames, checker: FeasibilityChecker, parts, rows: np.ndarray, cols: np.ndarray,
@@ -333,31 +382,45 @@ def _piece_slack(checker: FeasibilityChecker, dist, pos: np.ndarray, cut: np.nda
 
 
 def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: FeasibilityResult, rates: RayRates, rows: np.ndarray,
-                   cols: np.ndarray, dist, pos: np.ndarray, step: float, need: np.ndarray | None = None,
+                   cols: np.ndarray, dist, pos: np.ndarray, step: float, need_rows: np.ndarray | None = None,
                    compiled: bool | None = None) -> np.ndarray:
     """Stretch (units of s) over which pair ``cols`` of feasible pose ``rows`` (flat entries;
     ``dist.rows(pos)`` are their distances) provably stays clear of the safety distance.
 
     For a stretch c the speed bounds of :func:`speed_tables` hold (:func:`_link_rates`), so the
-    pair is clear over min(c, slack / rate(c)). First c = PROOF_FRACTION x s1 (s1 the kinematic
-    stretch: short, so tight rates); where that proves less than ``need`` (units of s; default
-    c), the cylinder with the larger reach is cut into pieces, each with its own slack and its
-    own (smaller) reach: the pair is clear while every piece is. Entries proven over all of c
-    (pairs far from the margin) then try the longer stretch c x PROOF_EXTENSION (looser rates
-    but a larger slack), so they need not be evaluated again soon.
+    pair is clear over min(c, slack / rate(c)). On each rung of the ladder c_j = PROOF_LEVELS[j]
+    x s1 (s1 the kinematic stretch; short stretches have tight rates): where the whole pair
+    proves less than ``need_rows`` (units of s, per row; default c_j), the cylinder with the larger reach is
+    cut into pieces, each with its own slack and its own (smaller) reach: the pair is clear while
+    every piece is; entries proven over all of c_j (pairs far from the margin) then try the
+    longer stretch c_(j+1) with the whole cylinders (looser rates but a larger slack), so they
+    need not be evaluated again soon. Every rung is a proof; the longest counts.
 
     ``compiled`` (default: where numba is installed) runs the per-entry part in
     :func:`sixplusthree.model.capsules.pair_clearance_entries`; False: this numpy route, the
     reference (tested equal)."""
     s1 = _kinematic_stretch(checker, res, rates)
+    need = None if need_rows is None else need_rows[rows]
     if capsules.HAVE_NUMBA if compiled is None else compiled:
-        return _pair_clearance_compiled(checker, frames, res, rates, rows, cols, dist, pos, step, need, s1)
+        return _ladder_compiled(checker, frames, res, rates, rows, cols, dist, pos, need, s1, step)
+    ws = [_link_rates(checker, res, rates, s1 * f, step, psi=True) for f in PROOF_LEVELS]
+    parts = [speed_tables(checker, rates, *w[:5], pieces=True) for w in ws]
+    best = None
+    for j in range(len(PROOF_LEVELS) - 1):
+        got = _rung_numpy(checker, frames, rows, cols, dist, pos, need, s1 * PROOF_LEVELS[j], s1 * PROOF_LEVELS[j + 1], ws[j], ws[j + 1],
+                          parts[j], parts[j + 1])
+        best = got if best is None else np.maximum(best, got)
+    return best
+
+
+def _rung_numpy(checker, frames: PairFrames, rows, cols, dist, pos, need, c_row, cx_row, w, wx, parts, parts_x) -> np.ndarray:
+    """One rung of :func:`pair_clearance` in numpy: stretch c (pieces where short), then cx."""
+    reach = checker_anchors(checker).reach
     lower, exact = dist.lower[pos, cols], dist.exact[pos, cols]
     slack = np.maximum(pair_slack(checker, lower, exact), 0.0)
-    w = _link_rates(checker, res, rates, s1 * PROOF_FRACTION, step)
-    parts, turn = speed_tables(checker, rates, *w, pieces=True), w[1] + w[2]
-    c = s1[rows] * PROOF_FRACTION
-    best = np.minimum(c, slack / np.maximum(pair_rates(frames, parts[0] + parts[1] * checker_anchors(checker).reach, rows, cols, turn), 1e-300))
+    turn = w[5]
+    c = c_row[rows]
+    best = np.minimum(c, slack / np.maximum(pair_rates(frames, parts[0] + parts[1] * reach, rows, cols, turn), 1e-300))
     want = c if need is None else np.minimum(need, c)
     e = np.nonzero((best < want) & np.isfinite(lower) & frames.cut_link3[cols])[0] if dist.start is not None else np.zeros(0, int)
     if e.size:
@@ -368,41 +431,45 @@ def pair_clearance(checker: FeasibilityChecker, frames: PairFrames, res: Feasibi
         best[e] = np.maximum(best[e], np.minimum(c[e], (ps / np.maximum(pr, 1e-300)).min(axis=0)))
     e = np.nonzero(best >= c * (1.0 - 1e-9))[0]
     if e.size:
-        cx = s1 * (PROOF_FRACTION * PROOF_EXTENSION)
-        wx = _link_rates(checker, res, rates, cx, step)
-        tab = speed_tables(checker, rates, *wx)
-        best[e] = np.maximum(best[e], np.minimum(cx[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e], wx[1] + wx[2]), 1e-300)))
+        tab = parts_x[0] + parts_x[1] * reach
+        best[e] = np.maximum(best[e], np.minimum(cx_row[rows[e]], slack[e] / np.maximum(pair_rates(frames, tab, rows[e], cols[e], wx[5]), 1e-300)))
     return best
 
 
-def _pair_clearance_compiled(checker, frames: PairFrames, res, rates, rows, cols, dist, pos, step, need, s1) -> np.ndarray:
-    """:func:`pair_clearance` with its per-entry part compiled: the speed tables per row in
-    numpy, every entry in one kernel call."""
+def _ladder_compiled(checker, frames: PairFrames, res, rates, rows, cols, dist, pos, need, s1, step) -> np.ndarray:
+    """:func:`pair_clearance` compiled: the link rates of every rung in one numpy pass (stretches
+    (L, M)), the speed tables of :func:`speed_tables` in :func:`.capsules.speed_parts`, every
+    entry and rung in :func:`.capsules.pair_clearance_entries` (the same values as the numpy
+    route, tested)."""
     an = checker_anchors(checker)
-    w = _link_rates(checker, res, rates, s1 * PROOF_FRACTION, step)
-    A, B = speed_tables(checker, rates, *w, pieces=True)
-    cx = s1 * (PROOF_FRACTION * PROOF_EXTENSION)
-    wx = _link_rates(checker, res, rates, cx, step)
-    X = speed_tables(checker, rates, *wx)
+    C = np.stack([s1 * f for f in PROOF_LEVELS])
+    w = [np.ascontiguousarray(x) for x in _link_rates(checker, res, rates, C, step, psi=True)]
+    L, M, _ = w[0].shape
+    G = an.kind.size
+    A, B = np.empty((L, 3, M, G)), np.empty((L, 3, M, G))
+    capsules.speed_parts(an.kind, an.leg, an.h_radius, np.ascontiguousarray(np.maximum(rates.v_S, 1e-12)), np.ascontiguousarray(rates.v_p, dtype=float),
+                         np.ascontiguousarray(rates.omega, dtype=float), *w[:5], A, B)
+    turn = w[5]
     seg = dist.start is not None
     empty = np.zeros((3, 1, 1))
     out = np.empty(rows.size)
     capsules.pair_clearance_entries(
-        rows, cols, pos, dist.lower, dist.exact, s1 * PROOF_FRACTION, cx, need if need is not None else np.zeros(0), need is not None,
-        np.ascontiguousarray(A), np.ascontiguousarray(B), np.ascontiguousarray(X), frames.first, frames.second, frames.primary,
-        frames.platform, frames.cut_first, frames.cut_link3, frames.translates, frames.arm, frames.leg,
-        np.ascontiguousarray(w[1] + w[2]), np.ascontiguousarray(wx[1] + wx[2]), an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
+        rows, cols, pos, dist.lower, dist.exact, C, need if need is not None else np.zeros(0), need is not None, A, B,
+        frames.first, frames.second, frames.primary, frames.platform, frames.cut_first, frames.cut_link3, frames.translates, frames.arm,
+        frames.leg, turn, an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
         dist.start if seg else empty, dist.direction if seg else empty, seg, float(checker.limits.safety_distance), float(GJK_BAND), out)
     return out
 
 
 def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, step: float = 0.0,
-                  fraction: float = 1.0) -> np.ndarray:
+                  fraction: float = 1.0, compiled: bool | None = None) -> np.ndarray:
     """(M,) distance along the ray (units of s) over which no kinematic limit can fail, from
     feasible poses' margins and the rate bounds (module docstring); 0 where nothing can be
     proven; never more than ``fraction`` x the kinematic stretch s1 (the caller has no use for
     more), found to within ``step`` (the grid step). Collision pairs are proven one by one
-    (:class:`_PairProofs`)."""
+    (:class:`_PairProofs`). ``compiled`` (default: where numba is installed): each evaluation
+    of the bound in :func:`sixplusthree.model.capsules.kinematic_bound` (the same formulas as
+    :func:`_link_rates`; False: numpy, the reference, tested equal)."""
     legs = res.legs
     lim = checker.limits
     s1 = _kinematic_stretch(checker, res, rates) * min(fraction, 1.0)
@@ -417,6 +484,8 @@ def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: Ra
     # decreases with s, so every s <= B(s) is valid and the largest is its fixed point s*; with
     # t >= s*, B(t) <= s* is valid and B(B(t)) >= s*: bisect between the two
     B = lambda x: np.minimum(s1, bound(x))  # noqa: E731
+    if capsules.HAVE_NUMBA if compiled is None else compiled:
+        B = _compiled_bound(checker, res, rates, s1)
     lo = B(B(np.zeros_like(s1)))
     hi = np.maximum(B(lo), lo)
     for _ in range(SAFE_BISECTIONS):
@@ -426,6 +495,69 @@ def safe_distance(checker: FeasibilityChecker, res: FeasibilityResult, rates: Ra
         good = B(mid) >= mid
         lo, hi = np.where(good, mid, lo), np.where(good, hi, mid)
     return np.maximum(lo, 0.0)
+
+
+def _compiled_bound(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, s1: np.ndarray):
+    """B(s) of :func:`safe_distance` through :func:`.capsules.kinematic_bound`."""
+    legs = res.legs
+    lim = checker.limits
+    rho_lo, rho_hi = checker.rho_limits
+    l2, l3 = (np.ascontiguousarray(x, dtype=float) for x in checker.leg_lengths("l2", "l3"))
+    has_u = rates.u_S is not None and legs.normal is not None
+    M = s1.shape[0]
+    dummy = np.zeros((M, 3, 3))
+    c = np.ascontiguousarray
+    args = (c(s1, dtype=float), c(np.maximum(rates.v_S, 1e-12)), c(legs.axis_distance), c(legs.rho), c(legs.spherical),
+            c(legs.normal) if has_u else dummy, c(legs.link2) if has_u else dummy, c(legs.link3) if has_u else dummy,
+            c(rates.u_S, dtype=float) if has_u else np.zeros((M, 3)), has_u, c(rates.omega, dtype=float), l2, l3,
+            *(c(np.broadcast_to(np.asarray(x, dtype=float), (3,))) for x in (lim.min_S_to_axis1, rho_lo, rho_hi, lim.spherical_range)))
+
+    def B(x):
+        out = np.empty(M)
+        capsules.kinematic_bound(c(x, dtype=float), *args, out)
+        return out
+
+    return B
+
+
+def static_clearance(checker: FeasibilityChecker, p0: np.ndarray, rates: RayRates, n_steps: int, step: float) -> np.ndarray:
+    """(R, P) int: per ray (platform centre p0 (R, 3) m at grid index 0) and pair, the last grid
+    index up to which the pair is clear by the balls of :class:`~.speed_bounds.AnchorBalls`
+    alone (-1: none): two balls fixed in the world farther apart than the safety distance (and
+    two GJK bands) prove it for every pose; a fixed ball and a platform-side one while the
+    platform centre keeps that far from it, which it does along the ray up to where the line
+    p0 + s u enters the widened ball (``rates.u_S`` = u, the platform's velocity on a
+    translation), or over (|p0 - c| - D) / v_p."""
+    balls = checker_balls(checker)
+    cyl = checker.collisions.cyl
+    a, b = cyl.first, cyl.second
+    R = p0.shape[0]
+    out = np.full((R, cyl.n_pairs), -1, dtype=np.int64)
+    margin = checker.limits.safety_distance + 2.0 * GJK_BAND
+    ff = balls.fixed[a] & balls.fixed[b]
+    gap = np.linalg.norm(balls.centre[a] - balls.centre[b], axis=-1) - balls.radius[a] - balls.radius[b]
+    out[:, ff & (gap > margin)] = n_steps + 1
+    fp = np.nonzero((balls.fixed[a] & balls.platform[b]) | (balls.platform[a] & balls.fixed[b]))[0]
+    if fp.size:
+        c = np.where(balls.fixed[a[fp]][:, None], balls.centre[a[fp]], balls.centre[b[fp]])  # (E, 3)
+        D = balls.radius[a[fp]] + balls.radius[b[fp]] + margin  # (E,)
+        w = p0[:, None, :] - c[None]  # (R, E, 3)
+        c2 = (w * w).sum(-1) - D**2
+        if rates.u_S is not None:
+            u = rates.u_S[:, None, :]
+            a2 = np.broadcast_to((u * u).sum(-1), c2.shape)
+            b2 = 2.0 * (w * u).sum(-1)
+            disc = b2 * b2 - 4.0 * a2 * c2
+            with np.errstate(invalid="ignore", divide="ignore"):
+                enter = (-b2 - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a2)  # the line enters the ball
+            L = np.where((disc < 0.0) | (b2 >= 0.0) | (a2 <= 0.0), np.inf, enter)
+        else:
+            vp = rates.v_p[:, None]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                L = np.where(vp > 0, (np.sqrt(np.maximum(c2 + D**2, 0.0)) - D) / vp, np.inf)
+        L = np.where(c2 > 0.0, L * (1.0 - 1e-9), 0.0)
+        out[:, fp] = np.where(L > 0, _steps(np.minimum(L, (n_steps + 1) * step), step, n_steps + 1), -1)
+    return out
 
 
 def evaluate(checker: FeasibilityChecker, p: np.ndarray, Q: np.ndarray, beta: np.ndarray) -> FeasibilityResult:
@@ -473,6 +605,8 @@ def march(
     cooldown = np.zeros(n_rays, dtype=int)
     proofs = _PairProofs.start(checker, n_rays, n_steps, step) if (
         refine and rates is not None and evaluate_fn is None and checker.parallelogram and not checker.ignore_collisions) else None
+    if proofs is not None:
+        proofs.clear[:] = static_clearance(checker, pose(rays, k)[0], rates, n_steps, step)
     evals = 0
     anomalies = 0
     active = rays
@@ -545,12 +679,11 @@ class _PairProofs:
         """The pairs to evaluate at grid index k of ``rays`` given the result of the kinematic
         limits there (the mask for ``check_poses(pairs=...)``): those whose proofs end before
         the jump J the kinematic margins allow (:func:`safe_distance`), J capped at
-        PROOF_FRACTION x s1, past which only the far pairs' proofs reach (renewing the others
-        for a longer jump would be wasted). Stores J and the mask in ``stage``."""
+        JUMP_FRACTION x s1. Stores J and the mask in ``stage``."""
         J = np.zeros(rays.size, dtype=np.int64)
         if np.any(kin.ok):
             sub, r_ok = _subset(kin, kin.ok), rates.take(np.nonzero(kin.ok)[0])
-            J[kin.ok] = _steps(safe_distance(self.checker, sub, r_ok, self.step, PROOF_FRACTION), self.step, self.n_steps)
+            J[kin.ok] = _steps(safe_distance(self.checker, sub, r_ok, self.step, JUMP_FRACTION), self.step, self.n_steps)
         stage["J"] = J
         stage["todo"] = self.todo(rays, k, J)
         return stage["todo"]
@@ -570,7 +703,7 @@ class _PairProofs:
         d = res.distances  # computed for the kinematically feasible rows, which include every ok row
         pos = np.searchsorted(res.distance_rows, np.nonzero(ok)[0])[er]
         st = pair_clearance(self.checker, self.frames, _subset(res, ok, distances=False), rates.take(good_rays), er, ec, d, pos, self.step,
-                            need=(ahead[er] + 1) * self.step)
+                            need_rows=(ahead + 1) * self.step)
         add = np.floor(np.minimum(st / self.step, self.n_steps + 1.0) * (1.0 - 1e-12)).astype(np.int64)
         rr = good_rays[er]
         self.clear[rr, ec] = np.maximum(self.clear[rr, ec], k_good[er] + add)
