@@ -454,6 +454,83 @@ def pair_clearance_entries(rows, cols, pos, lower, exact, C, need, has_need, A, 
 
 
 @jit
+def ladder_link_rates(C, step, vS, a, rho, normal, link2, link3, uS, has_u, directional, e1, l2, l3, amin, rho_lo, rho_hi,
+                      w1, w2, w3, o2, o3, dpsi):
+    """The link rates of the pair proofs' ladder (``workspace.march._link_rates`` with ``psi``,
+    the same formulas and order) for stretches C (L, M) and grid step ``step``: per rung l, row
+    r and leg i the five-bar plane's turn w1, links i2's and i3's in-plane turns w2, w3, their
+    whole angular speeds o2, o3 and the five-bar angle's rate dpsi (each (L, M, 3), rad per unit
+    of the ray parameter). ``vS`` (M, 3) (already floored), a, rho (M, 3) m; normal, link2,
+    link3 (M, 3, 3) unit vectors; ``uS`` (M, 3) S_i's velocity where ``has_u`` (the directional
+    ranges of rho_i and a_i where ``directional``); e1 (3, 3); lengths and limits per leg (3,)."""
+    L, M = C.shape
+    inf = np.inf
+    for lv in range(L):
+        for r in range(M):
+            s = C[lv, r]
+            ux, uy, uz = uS[r, 0], uS[r, 1], uS[r, 2]
+            un = math.sqrt(ux * ux + uy * uy + uz * uz)
+            for i in range(3):
+                v = vS[r, i]
+                half = v * (0.5 * step)
+                l2i, l3i = l2[i], l3[i]
+                l2l3 = 2 * l2i * l3i
+                lo, hi = rho_lo[i] - half, rho_hi[i] + half
+                a_lb = _nmax(_nmax(a[r, i] - v * s, amin[i] - half), 1e-300)
+                r1 = _nmin(_nmax(rho[r, i] - v * s, lo), hi)
+                r2 = _nmin(_nmax(rho[r, i] + v * s, lo), hi)
+                uw = 0.0
+                if directional:
+                    wx = l2i * link2[r, i, 0] + l3i * link3[r, i, 0]
+                    wy = l2i * link2[r, i, 1] + l3i * link3[r, i, 1]
+                    wz = l2i * link2[r, i, 2] + l3i * link3[r, i, 2]
+                    we = wx * e1[i, 0] + wy * e1[i, 1] + wz * e1[i, 2]
+                    rx, ry, rz = wx - we * e1[i, 0], wy - we * e1[i, 1], wz - we * e1[i, 2]
+                    rn = _nmax(rho[r, i], 1e-300)
+                    an_ = _nmax(a[r, i], 1e-300)
+                    uw = abs(ux * (wx / rn) + uy * (wy / rn) + uz * (wz / rn))
+                    ur = abs(ux * (rx / an_) + uy * (ry / an_) + uz * (rz / an_))
+                    drho = _nmin(v * s, uw * s + un * v * s * s / (2.0 * _nmax(r1, 1e-300)))
+                    da = _nmin(v * s, ur * s + un * v * s * s / (2.0 * a_lb))
+                    a_lb = _nmax(_nmax(a[r, i] - da, amin[i] - half), 1e-300)
+                    r1 = _nmin(_nmax(rho[r, i] - drho, lo), hi)
+                    r2 = _nmin(_nmax(rho[r, i] + drho, lo), hi)
+                c1 = _nmin(_nmax((l2i**2 + l3i**2 - r1**2) / l2l3, -1.0), 1.0)
+                c2 = _nmin(_nmax((l2i**2 + l3i**2 - r2**2) / l2l3, -1.0), 1.0)
+                sin_lb = _nmin(math.sqrt(1 - c1**2), math.sqrt(1 - c2**2))
+                x1 = v / a_lb
+                x2 = v / (l2i * sin_lb) if sin_lb > 0.0 else inf
+                x3 = v / (l3i * sin_lb) if sin_lb > 0.0 else inf
+                y2, y3 = _nmax(x1, x2), _nmax(x1, x3)
+                if has_u:
+                    grow = v * s
+                    un_ = abs(ux * normal[r, i, 0] + uy * normal[r, i, 1] + uz * normal[r, i, 2])
+                    ud2 = abs(ux * link2[r, i, 0] + uy * link2[r, i, 1] + uz * link2[r, i, 2])
+                    ud3 = abs(ux * link3[r, i, 0] + uy * link3[r, i, 1] + uz * link3[r, i, 2])
+                    p1 = _nmin(x1, (un_ + grow * x1) / a_lb)
+                    p3 = _nmin(x3, _div(ud2 + grow * y2, l3i * sin_lb))
+                    p2 = _nmin(x2, _div(ud3 + grow * y3, l2i * sin_lb))
+                    y2, y3 = _nmin(y2, math.hypot(p1, p2)), _nmin(y3, math.hypot(p1, p3))
+                    x1, x2, x3 = p1, p2, p3
+                rate = v
+                if directional:
+                    rate = _nmin(v, uw + un * v * s / _nmax(r1, 1e-300))
+                w1[lv, r, i], w2[lv, r, i], w3[lv, r, i] = x1, x2, x3
+                o2[lv, r, i], o3[lv, r, i] = y2, y3
+                dpsi[lv, r, i] = _nmin(x2 + x3, r2 * rate / _nmax(l2i * l3i * sin_lb, 1e-300))
+
+
+@_inline
+def _div(x, y):
+    """x / y as numpy divides floats (x / 0: +-inf, 0 / 0: NaN)."""
+    if y != 0.0:
+        return x / y
+    if x != x or x == 0.0:
+        return np.nan
+    return np.inf if x > 0.0 else -np.inf
+
+
+@jit
 def speed_parts(kind, leg, h_radius, vS, vp, om, w1, w2, w3, o2, o3, A, B):
     """The speed tables of the march's pair proofs (``workspace.march.speed_tables`` with
     ``pieces``, the same values): per rung l, frame (world 0, platform 1, leg 2), row r and

@@ -443,7 +443,7 @@ def _ladder_compiled(checker, frames: PairFrames, res, rates, rows, cols, dist, 
     route, tested)."""
     an = checker_anchors(checker)
     C = np.stack([s1 * f for f in PROOF_LEVELS])
-    w = [np.ascontiguousarray(x) for x in _link_rates(checker, res, rates, C, step, psi=True)]
+    w = _compiled_link_rates(checker, res, rates, C, step)
     L, M, _ = w[0].shape
     G = an.kind.size
     A, B = np.empty((L, 3, M, G)), np.empty((L, 3, M, G))
@@ -458,6 +458,30 @@ def _ladder_compiled(checker, frames: PairFrames, res, rates, rows, cols, dist, 
         frames.first, frames.second, frames.primary, frames.platform, frames.cut_first, frames.cut_link3, frames.translates, frames.arm,
         frames.leg, turn, an.reach, an.piece_reach, an.piece_cuts, checker.collisions.cyl.radius,
         dist.start if seg else empty, dist.direction if seg else empty, seg, float(checker.limits.safety_distance), float(GJK_BAND), out)
+    return out
+
+
+def _compiled_link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayRates, C: np.ndarray, step: float) -> list:
+    """:func:`_link_rates` with ``psi`` for stretches C (L, M) through
+    :func:`.capsules.ladder_link_rates` (the same values, tested through :func:`pair_clearance`):
+    [w1, w2, w3, o2, o3, dpsi], each (L, M, 3)."""
+    legs = res.legs
+    lim = checker.limits
+    rho_lo, rho_hi = checker.rho_limits
+    l2, l3 = (np.ascontiguousarray(x, dtype=float) for x in checker.leg_lengths("l2", "l3"))
+    has_u = rates.u_S is not None and legs.normal is not None
+    directional = rates.u_S is not None and legs.link2 is not None
+    L, M = C.shape
+    dummy = np.zeros((M, 3, 3))
+    c = np.ascontiguousarray
+    out = [np.empty((L, M, 3)) for _ in range(6)]
+    capsules.ladder_link_rates(
+        c(C, dtype=float), float(step), c(np.maximum(rates.v_S, 1e-12)), c(legs.axis_distance, dtype=float), c(legs.rho, dtype=float),
+        c(legs.normal, dtype=float) if has_u else dummy, c(legs.link2, dtype=float) if legs.link2 is not None else dummy,
+        c(legs.link3, dtype=float) if legs.link3 is not None else dummy,
+        c(rates.u_S, dtype=float) if rates.u_S is not None else np.zeros((M, 3)), has_u, directional,
+        c(np.broadcast_to(np.asarray(checker.geometry.e1, dtype=float), (3, 3))),
+        l2, l3, *(c(np.broadcast_to(np.asarray(x, dtype=float), (3,))) for x in (lim.min_S_to_axis1, rho_lo, rho_hi)), *out)
     return out
 
 
