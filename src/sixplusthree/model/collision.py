@@ -202,6 +202,9 @@ class PairDistances:
     #: no pair was evaluated) and whether any pair is close
     row_min: np.ndarray | None = None
     row_close: np.ndarray | None = None
+    #: where only some entries were evaluated (``pairs``): their configuration and pair indices,
+    #: (E,) each, by configuration (the order of ``np.nonzero(pairs)``)
+    entries: tuple[np.ndarray, np.ndarray] | None = None
 
     def rows(self, idx: np.ndarray) -> PairDistances:
         """The configurations ``idx`` of these distances."""
@@ -509,7 +512,7 @@ class CollisionChecker:
             np.minimum.at(row_min, en, np.where(ex, lo, np.where(close, up, lo)))
             row_close.fill(False)
             row_close[en[close]] = True
-        return PairDistances(lower, upper, exact_mask, close_mask, calls, start, d, row_min, row_close)
+        return PairDistances(lower, upper, exact_mask, close_mask, calls, start, d, row_min, row_close, (en, ep))
 
     def _coal_distances(self, q: np.ndarray, rows: np.ndarray, ks: np.ndarray) -> np.ndarray:
         """Coal's distances of pairs ``ks`` at configurations ``rows`` of q (entries sorted by

@@ -721,11 +721,19 @@ class _PairProofs:
                ahead: np.ndarray) -> None:
         """New proofs for the pairs evaluated at the feasible rows ``ok`` of ``res``, trying to
         reach ``ahead`` steps on (a proof never shortens: the old one stays valid)."""
-        er, ec = np.nonzero(evaluated)
+        d = res.distances  # computed for the kinematically feasible rows, which include every ok row
+        if d is not None and d.entries is not None:
+            # the evaluated entries of the ok rows, from those of the distances (same order as
+            # np.nonzero(evaluated): by row, then pair)
+            en, ep = d.entries
+            keep = ok[res.distance_rows[en]]
+            pos, ec = en[keep], ep[keep]
+            er = (np.cumsum(ok) - 1)[res.distance_rows[pos]]
+        else:
+            er, ec = np.nonzero(evaluated)
+            pos = np.searchsorted(res.distance_rows, np.nonzero(ok)[0])[er] if er.size else er
         if not er.size:
             return
-        d = res.distances  # computed for the kinematically feasible rows, which include every ok row
-        pos = np.searchsorted(res.distance_rows, np.nonzero(ok)[0])[er]
         st = pair_clearance(self.checker, self.frames, _subset(res, ok, distances=False), rates.take(good_rays), er, ec, d, pos, self.step,
                             need_rows=(ahead + 1) * self.step)
         add = np.floor(np.minimum(st / self.step, self.n_steps + 1.0) * (1.0 - 1e-12)).astype(np.int64)
