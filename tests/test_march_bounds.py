@@ -205,3 +205,39 @@ def test_static_ball_proofs_hold_along_the_rays(robot_paper, checker, kind):
         checked += int(inside.sum())
         closest = min(closest, float(d[inside & ~proven_always[None, :]].min(initial=np.inf)))
     assert checked > 1000 and closest < (0.1 if kind == "translational" else 0.5), (checked, closest)
+
+
+@pytest.mark.skipif(not M.capsules.HAVE_NUMBA, reason="numba not installed: the numpy route is the only one")
+def test_compiled_proof_store_equals_the_numpy_one(checker, monkeypatch):
+    """The proof store's compiled update and look-up (``capsules.raise_clear``,
+    ``capsules.clear_steps``) give the store and the jumps of the numpy route, on random
+    stretches (some beyond the ray, some shorter than the proofs already held)."""
+    n_rays, n_steps, step = 50, 300, 0.001
+
+    def run(numba_on: bool):
+        monkeypatch.setattr(M.capsules, "HAVE_NUMBA", numba_on)
+        proofs = M._PairProofs.start(checker, n_rays, n_steps, step)
+        rng_ = np.random.default_rng(11)
+        P = proofs.clear.shape[1]
+        proofs.clear[::2] = rng_.integers(n_steps // 2, n_steps + 2, proofs.clear[::2].shape)  # rays far from any pair
+        jumps = []
+        for _ in range(20):
+            rays = np.sort(rng_.choice(n_rays, 30, replace=False))
+            k = rng_.integers(0, n_steps, rays.size)
+            jumps.append(proofs.clear_steps(rays, k))
+            e = rng_.integers(0, rays.size, 400)
+            rr, ec = rays[e], rng_.integers(0, P, e.size)
+            keep = np.unique(rr * P + ec, return_index=True)[1]  # one entry per (ray, pair), as the march
+            rr, ec, kk = rr[keep], ec[keep], k[e][keep]
+            st = rng_.exponential(0.02, rr.size) * rng_.choice([1.0, 100.0], rr.size)
+            if numba_on:
+                M.capsules.raise_clear(proofs.clear, rr, ec, kk, st, step, n_steps + 1.0)
+            else:
+                add = np.floor(np.minimum(st / step, n_steps + 1.0) * (1.0 - 1e-12)).astype(np.int64)
+                proofs.clear[rr, ec] = np.maximum(proofs.clear[rr, ec], kk + add)
+        return proofs.clear, jumps
+
+    fast, jf = run(True)
+    ref, jr = run(False)
+    assert np.array_equal(fast, ref) and (ref > n_steps).any() and (ref >= 0).mean() > 0.2
+    assert all(np.array_equal(a, b) for a, b in zip(jf, jr)) and any(j.max() > 0 for j in jr)

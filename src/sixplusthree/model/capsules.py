@@ -531,6 +531,33 @@ def _div(x, y):
 
 
 @jit
+def raise_clear(clear, rays, pairs, k, stretch, step, cap):
+    """The march's proof store update (``workspace.march._PairProofs.update``, the same values):
+    clear[rays[e], pairs[e]] = max(itself, k[e] + the whole grid steps inside ``stretch[e]``
+    (units of the ray parameter; at most ``cap`` steps, ``step`` the grid step))."""
+    for e in range(rays.shape[0]):
+        add = np.int64(np.floor(_nmin(stretch[e] / step, cap) * (1.0 - 1e-12)))
+        r, p = rays[e], pairs[e]
+        v = k[e] + add
+        if v > clear[r, p]:
+            clear[r, p] = v
+
+
+@jit
+def clear_steps(clear, rays, k, out):
+    """out[m] = max(min over pairs of clear[rays[m]] - k[m], 0): the grid steps ahead over which
+    every pair of ray ``rays[m]`` is proven clear (``workspace.march._PairProofs.clear_steps``)."""
+    P = clear.shape[1]
+    for m in range(rays.shape[0]):
+        r = rays[m]
+        lo = clear[r, 0]
+        for p in range(1, P):
+            if clear[r, p] < lo:
+                lo = clear[r, p]
+        out[m] = max(lo - k[m], 0)
+
+
+@jit
 def speed_parts(kind, leg, h_radius, vS, vp, om, w1, w2, w3, o2, o3, A, B):
     """The speed tables of the march's pair proofs (``workspace.march.speed_tables`` with
     ``pieces``, the same values): per rung l, frame (world 0, platform 1, leg 2), row r and

@@ -736,12 +736,20 @@ class _PairProofs:
             return
         st = pair_clearance(self.checker, self.frames, _subset(res, ok, distances=False), rates.take(good_rays), er, ec, d, pos, self.step,
                             need_rows=(ahead + 1) * self.step)
-        add = np.floor(np.minimum(st / self.step, self.n_steps + 1.0) * (1.0 - 1e-12)).astype(np.int64)
         rr = good_rays[er]
+        if capsules.HAVE_NUMBA:
+            capsules.raise_clear(self.clear, rr.astype(np.int64), ec.astype(np.int64), k_good[er].astype(np.int64), st, float(self.step),
+                                 self.n_steps + 1.0)
+            return
+        add = np.floor(np.minimum(st / self.step, self.n_steps + 1.0) * (1.0 - 1e-12)).astype(np.int64)
         self.clear[rr, ec] = np.maximum(self.clear[rr, ec], k_good[er] + add)
 
     def clear_steps(self, rays: np.ndarray, k: np.ndarray) -> np.ndarray:
         """(M,) grid steps ahead over which every pair is proven clear."""
+        if capsules.HAVE_NUMBA and self.clear.shape[1]:
+            out = np.empty(rays.size, dtype=np.int64)
+            capsules.clear_steps(self.clear, rays.astype(np.int64), k.astype(np.int64), out)
+            return out
         return np.maximum(self.clear[rays].min(axis=1) - k, 0)
 
 
