@@ -693,7 +693,10 @@ class _PairProofs:
     clear: np.ndarray
     n_steps: int
     step: float
-    tight: float = 0.1
+    #: 0.3 m: on mid layers of the paper-resolution translational march 10 % fewer pair proofs and
+    #: 4 % fewer poses than 0.1 m (0.5 m: 2 % fewer proofs still, but a capsule bound costs more
+    #: than a sphere one); on torsions of the orientational march 8 % fewer proofs
+    tight: float = 0.3
 
     @classmethod
     def start(cls, checker, n_rays: int, n_steps: int, step: float) -> _PairProofs:
