@@ -195,9 +195,10 @@ def _link_rates(checker: FeasibilityChecker, res: FeasibilityResult, rates: RayR
     if rates.u_S is not None and legs.normal is not None:
         u = rates.u_S[:, None, :]
         grow = vS * s
-        p1 = np.minimum(w1, (np.abs((u * legs.normal).sum(-1)) + grow * w1) / a_lb)
-        p3 = np.minimum(w3, (np.abs((u * legs.link2).sum(-1)) + grow * o2) / (l3 * sin_lb))
-        p2 = np.minimum(w2, (np.abs((u * legs.link3).sum(-1)) + grow * o3) / (l2 * sin_lb))
+        with np.errstate(divide="ignore", over="ignore"):  # a_lb at its 1e-300 floor: no bound (inf)
+            p1 = np.minimum(w1, (np.abs((u * legs.normal).sum(-1)) + grow * w1) / a_lb)
+            p3 = np.minimum(w3, (np.abs((u * legs.link2).sum(-1)) + grow * o2) / (l3 * sin_lb))
+            p2 = np.minimum(w2, (np.abs((u * legs.link3).sum(-1)) + grow * o3) / (l2 * sin_lb))
         o2, o3 = np.minimum(o2, np.hypot(p1, p2)), np.minimum(o3, np.hypot(p1, p3))
         w1, w2, w3 = p1, p2, p3
     if not psi:
