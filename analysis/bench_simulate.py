@@ -9,7 +9,7 @@ Each round runs the command in a fresh interpreter with this tree's library and,
 wall time and of the CPU time (user + system of the child: what the command costs without the
 wait for a core on a busy machine), their ratios, the simulated time (the real-time factor is
 simulated / wall) and the load average. It also says whether the two runs wrote the same
-``timeseries.csv`` bytes apart from the ``controller_cycle_us`` column (the measured cycle times,
+``timeseries.csv`` bytes apart from the ``controller_cycle_s`` column (the measured cycle times,
 which differ between any two runs).
 
 ``--phases`` instead times the phases of one run of this tree's command in a fresh interpreter
@@ -102,7 +102,8 @@ def _phases(scenario: str) -> None:
 def _csv_without_timing(path: str) -> list[str]:
     with open(path) as f:
         rows = [line.rstrip("\n").split(",") for line in f]
-    drop = rows[0].index("controller_cycle_us") if "controller_cycle_us" in rows[0] else None
+    names = [n for n in ("controller_cycle_s", "controller_cycle_us") if n in rows[0]]  # older revisions: _us
+    drop = rows[0].index(names[0]) if names else None
     return [",".join(c for k, c in enumerate(r) if k != drop) for r in rows]
 
 

@@ -33,6 +33,8 @@ def test_letgo_writes_the_study_and_the_switch_returns_to_position_control(tmp_p
     assert (out / "report.md").read_text().startswith("## ")
     header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
     assert header[0] == "t_s" and "beta1_rad" in header and "fx_n" in header
+    assert "controller_cycle_s" in header  # SI as every column: a unit suffix on all but the mode flag
+    assert all(h == "mode" or h.rsplit("_", 1)[-1] in {"s", "m", "rad", "n", "nm", "mps", "radps"} for h in header), header
     assert "wrote" in capsys.readouterr().out
 
 

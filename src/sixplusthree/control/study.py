@@ -95,7 +95,7 @@ def timeseries_columns(res: ScenarioResult) -> dict[str, np.ndarray]:
         cols[f"tau{leg + 1}{m + 1}_nm"] = res.tau[:, j]
     cols["mode"] = res.mode.astype(float)
     cols["loop_drift_m"] = res.loop_drift
-    cols["controller_cycle_us"] = res.cycle_us
+    cols["controller_cycle_s"] = 1e-6 * res.cycle_us  # measured wall time of the cycle
     return cols
 
 
