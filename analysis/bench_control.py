@@ -30,6 +30,16 @@ def _stats(us: np.ndarray) -> dict:
     return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)), "n": int(len(us))}
 
 
+def _time_calls(fn, inputs, clock=time.perf_counter_ns) -> np.ndarray:
+    """The time (us, by ``clock``) of each call fn(x), x in inputs (fetched outside the timing)."""
+    ts = np.empty(len(inputs))
+    for k, x in enumerate(inputs):
+        t0 = clock()
+        fn(x)
+        ts[k] = (clock() - t0) * 1e-3
+    return ts
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--params", default="prototype")
@@ -63,25 +73,16 @@ def main() -> None:
 
     opts = ControllerOptions(thresholds=SwitchThresholds(position_error_rad=-1.0, velocity_rad_s=-1.0),
                              walls=VirtualWalls(x=(-0.3, 0.3), roll=(-1.0, 1.0)))
-    ctrl = CollaborativeController(robot, dt, REFERENCE_POSITION, np.eye(3), opts)
-    ctrl.reset(counts[0])
-    times = np.empty(args.cycles)
-    for k in range(args.cycles):
-        c = counts[k % n_rec]
-        t0 = perf()
-        ctrl.cycle(c)
-        times[k] = (perf() - t0) * 1e-3
-    guidance = _stats(times)
+    def collaborative() -> CollaborativeController:  # each timing from the same start
+        ctrl = CollaborativeController(robot, dt, REFERENCE_POSITION, np.eye(3), opts)
+        ctrl.reset(counts[0])
+        return ctrl
+
+    cycle_counts = [counts[k % n_rec] for k in range(args.cycles)]
+    guidance = _stats(_time_calls(collaborative().cycle, cycle_counts))
     # the same cycles timed by this thread's CPU clock: a wait for the core (the p99 of the wall
     # clock on a loaded machine) is not in it; each reading costs about a microsecond more
-    ctrl.reset(counts[0])
-    cpu_clock = time.thread_time_ns
-    for k in range(args.cycles):
-        c = counts[k % n_rec]
-        t0 = cpu_clock()
-        ctrl.cycle(c)
-        times[k] = (cpu_clock() - t0) * 1e-3
-    guidance_cpu = _stats(times)
+    guidance_cpu = _stats(_time_calls(collaborative().cycle, cycle_counts, time.thread_time_ns))
 
     # position-control cycle (eq. 43) along a trajectory
     p0 = REFERENCE_POSITION
@@ -90,13 +91,7 @@ def main() -> None:
     pc = PositionController(robot, ref)
     pc.reset(counts_from_angle(ref.theta[0]))
     ref_counts = counts_from_angle(ref.theta)
-    times_pc = np.empty(args.cycles)
-    for k in range(args.cycles):
-        c = ref_counts[k % len(ref_counts)]
-        t0 = perf()
-        pc.cycle(c)
-        times_pc[k] = (perf() - t0) * 1e-3
-    position = _stats(times_pc)
+    position = _stats(_time_calls(pc.cycle, [ref_counts[k % len(ref_counts)] for k in range(args.cycles)]))
 
     # parts of the cycle
     from sixplusthree.dynamics.leg import LegModel
@@ -108,15 +103,10 @@ def main() -> None:
     p_prev, Q_prev = rec.position[n_rec // 2 - 1], rec.rotation[n_rec // 2 - 1]  # warm start: the previous period
     p, Q, beta = fk.solve(th, p_prev, Q_prev)
     parts = {}
-    for name, fn in (("forward kinematics (FastForward, previous-period start)", lambda: fk.solve(th, p_prev, Q_prev)),
-                     ("inverse kinematics (FastInverse)", lambda: ik.solve(p, Q, beta)),
-                     ("leg model, one leg (LegModel.evaluate)", lambda: lm.evaluate(0, th[:3]))):
-        ts = np.empty(3000)
-        for k in range(len(ts)):
-            t0 = perf()
-            fn()
-            ts[k] = (perf() - t0) * 1e-3
-        parts[name] = _stats(ts)
+    for name, fn in (("forward kinematics (FastForward, previous-period start)", lambda _: fk.solve(th, p_prev, Q_prev)),
+                     ("inverse kinematics (FastInverse)", lambda _: ik.solve(p, Q, beta)),
+                     ("leg model, one leg (LegModel.evaluate)", lambda _: lm.evaluate(0, th[:3]))):
+        parts[name] = _stats(_time_calls(fn, [None] * 3000))
 
     # simulator step, in closed loop with the position controller along the 50 mm move; the
     # plant's reference route (the implementation before its compiled kernels) is the baseline
