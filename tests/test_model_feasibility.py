@@ -181,22 +181,28 @@ def test_limits_report_collision_block_is_all_pairs_coal(robot_proto, compiled):
     assert seen_hit
 
 
-def test_compiled_legs_and_segments_follow_a_calibrated_geometry(tmp_path):
-    """With per-leg corrections (a perturbed prototype), the compiled leg kernel equals the
-    numpy leg state and the compiled cylinders' verdicts equal the numpy route's, on 300
-    configurations: the kernels read the calibrated per-leg geometry and URDF."""
+@pytest.fixture(scope="module")
+def built_robot(tmp_path_factory):
+    """A perturbed prototype (every per-leg correction drawn, seed 7), loaded."""
     from sixplusthree.calibration import sets
-    from sixplusthree.model import capsules
     from sixplusthree.model.loading import load_robot
     from sixplusthree.parameters import load_parameters
 
+    path = tmp_path_factory.mktemp("built") / "built_robot.yaml"
+    path.write_text(sets.parameter_text(load_parameters("prototype"), sets.random_deviation(np.random.default_rng(7)),
+                                        "built_robot", "a perturbed prototype", "test: random perturbation"))
+    return load_robot(path)
+
+
+def test_compiled_legs_and_segments_follow_a_calibrated_geometry(built_robot):
+    """With per-leg corrections (a perturbed prototype), the compiled leg kernel equals the
+    numpy leg state and the compiled cylinders' verdicts equal the numpy route's, on 300
+    configurations: the kernels read the calibrated per-leg geometry and URDF."""
+    from sixplusthree.model import capsules
+
     if not capsules.HAVE_NUMBA:
         pytest.skip("numba not installed: the numpy route is the only one")
-    base = load_parameters("prototype")
-    path = tmp_path / "built_robot.yaml"
-    path.write_text(sets.parameter_text(base, sets.random_deviation(np.random.default_rng(7)), "built_robot", "a perturbed prototype",
-                                        "test: random perturbation"))
-    robot = load_robot(path)
+    robot = built_robot
     ch = FeasibilityChecker(robot)
     rng = np.random.default_rng(31)
     q = np.tile(reference_configuration(robot), (300, 1))
@@ -214,20 +220,12 @@ def test_compiled_legs_and_segments_follow_a_calibrated_geometry(tmp_path):
     assert np.array_equal(a.ok, b.ok) and list(a.failed) == list(b.failed) and 0 < a.ok.sum() < 300
 
 
-def test_rho_limits_use_each_legs_own_link_lengths(tmp_path):
+def test_rho_limits_use_each_legs_own_link_lengths(built_robot):
     """The s2-s7 angle limit as an interval of rho = |S_i - F_i| (what the workspace marches
     bound) follows each leg's calibrated l2, l3: on 4000 configurations of a perturbed
     prototype with the elbows spread over a turn, the angle is inside its limits exactly where
     rho is inside ``rho_limits`` of its leg (with the nominal lengths 166 leg states disagree)."""
-    from sixplusthree.calibration import sets
-    from sixplusthree.model.loading import load_robot
-    from sixplusthree.parameters import load_parameters
-
-    base = load_parameters("prototype")
-    path = tmp_path / "built_robot.yaml"
-    path.write_text(sets.parameter_text(base, sets.random_deviation(np.random.default_rng(7)), "built_robot", "a perturbed prototype",
-                                        "test: random perturbation"))
-    robot = load_robot(path)
+    robot = built_robot
     ch = FeasibilityChecker(robot)
     assert np.ptp(robot.geometry.legs.l2) > 1e-4  # the legs differ
     rng = np.random.default_rng(31)
